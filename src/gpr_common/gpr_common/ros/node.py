@@ -1,0 +1,107 @@
+"""`GprNode`: the base of every gpr-loc node.
+
+It declares the node's ROS parameters from the component's frozen config (description, unit,
+range and default all come from the config's `param()` fields), builds the validated config,
+counts what comes in and what is dropped, and publishes those counts on /diagnostics.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Generic, TypeVar
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from gpr_common.config import Config, ParamSpec
+from gpr_common.counters import InputCounters
+from gpr_common.ros.qos import RELIABLE_QOS
+
+C = TypeVar("C", bound=Config)
+
+#: Parameters every node has that are not part of a component config.
+_ROS_PARAMETERS = {"use_sim_time", "diagnostics_period_s"}
+
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The ROS parameter descriptor of one config field (read-only: configs are frozen)."""
+    desc = ParameterDescriptor(name=spec.name, description=spec.doc(), read_only=True)
+    if spec.lo is not None or spec.hi is not None:
+        if spec.kind is float:
+            desc.floating_point_range = [
+                FloatingPointRange(
+                    from_value=float(spec.lo if spec.lo is not None else -1e300),
+                    to_value=float(spec.hi if spec.hi is not None else 1e300),
+                    step=0.0,
+                )
+            ]
+        elif spec.kind is int:
+            desc.integer_range = [
+                IntegerRange(
+                    from_value=int(spec.lo if spec.lo is not None else -(2**62)),
+                    to_value=int(spec.hi if spec.hi is not None else 2**62),
+                    step=0,
+                )
+            ]
+    if spec.choices:
+        desc.additional_constraints = "one of: " + ", ".join(spec.choices)
+    return desc
+
+
+class GprNode(Node, Generic[C]):
+    """A node configured by one frozen config class, with input counters on /diagnostics.
+
+    Subclasses call `super().__init__(name, ConfigClass)` and then use `self.config`,
+    `self.counters` and `self.drop(topic, reason)`.
+    """
+
+    def __init__(self, node_name: str, config_cls: type[C], **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        self.config: C = self._declare_config(config_cls)
+        self.counters = InputCounters()
+        self._diag_extra: dict[str, str] = {}
+        self._last_drop_log_s = 0.0
+        period_s = self.declare_parameter(
+            "diagnostics_period_s",
+            1.0,
+            ParameterDescriptor(description="period of /diagnostics messages [s]; default 1.0", read_only=True),
+        ).value
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE_QOS)
+        self.create_timer(float(period_s), self.publish_diagnostics)
+
+    def _declare_config(self, config_cls: type[C]) -> C:
+        overrides = {
+            name: p.value for name, p in self._parameter_overrides.items() if name not in _ROS_PARAMETERS
+        }
+        config = config_cls.from_mapping(overrides, source=f"node {self.get_name()}")
+        for spec, value in zip(config.specs(), config.to_mapping().values(), strict=True):
+            self.declare_parameter(spec.name, value, descriptor(spec), ignore_override=True)
+        return config
+
+    def drop(self, topic: str, reason: str) -> None:
+        """Count a rejected message and log it (at most once a second per node)."""
+        self.counters.drop(topic, reason)
+        now_s = time.monotonic()
+        if now_s - self._last_drop_log_s > 1.0:
+            self._last_drop_log_s = now_s
+            self.get_logger().warning(
+                f"dropped a message on {topic}: {reason} ({self.counters.dropped_total()} dropped so far)"
+            )
+
+    def set_diagnostic(self, key: str, value: object) -> None:
+        """A node-specific figure to publish with the counters (update time, model id, ...)."""
+        self._diag_extra[key] = str(value)
+
+    def publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.counters.dropped_total() else DiagnosticStatus.OK,
+            name=f"gpr_loc/{self.get_name()}",
+            message=f"{self.counters.dropped_total()} dropped" if self.counters.dropped_total() else "ok",
+            hardware_id=self.get_name(),
+            values=[KeyValue(key=k, value=v) for k, v in self.counters.as_key_values()]
+            + [KeyValue(key=k, value=v) for k, v in sorted(self._diag_extra.items())],
+        )
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._diag_pub.publish(DiagnosticArray(header=header, status=[status]))

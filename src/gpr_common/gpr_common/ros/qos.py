@@ -1,0 +1,13 @@
+"""QoS profiles used across the graph.
+
+Sensor inputs are best-effort with a history deep enough for 200 Hz bursts (REP-2003 sensor-data
+style); everything the graph produces is reliable.
+"""
+
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+#: Subscriptions to sensor streams (/gpr/trace, /imu/data, /wheel/odometry): 5 s of IMU at 200 Hz.
+SENSOR_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+#: Outputs of the graph and the links between its nodes.
+RELIABLE_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)

@@ -1,0 +1,29 @@
+"""Configs, errors and the ROS node kit shared by every gpr-loc node."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "gpr_common"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="gpr-loc developers",
+    maintainer_email="dev@gpr-loc.invalid",
+    description="Configs, errors and the ROS node kit shared by every gpr-loc node.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+        ],
+    },
+)

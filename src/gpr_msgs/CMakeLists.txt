@@ -1,0 +1,17 @@
+cmake_minimum_required(VERSION 3.16)
+project(gpr_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/GprTrace.msg"
+  "msg/BScanPair.msg"
+  "msg/SaliencyDecision.msg"
+  DEPENDENCIES std_msgs builtin_interfaces
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,1 @@
+"""gpr_odom: GPR-OdomNet displacement regression and the GPR velocity observation."""

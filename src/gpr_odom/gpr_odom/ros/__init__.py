@@ -1,0 +1,1 @@
+"""ROS 2 adapter of gpr_odom."""

@@ -1,0 +1,1 @@
+"""gpr_saliency: HVS-Net, the three-branch saliency gate for B-scan pairs."""

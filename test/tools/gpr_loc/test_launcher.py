@@ -1,0 +1,65 @@
+"""The launcher starts the whole graph, one process per node, and stops it cleanly."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from gpr_loc.graph import GRAPH
+
+pytestmark = pytest.mark.ros
+
+
+def test_launcher_starts_every_node_and_all_exit_0_within_5_s_of_sigint(tmp_path, probe):
+    log_dir = tmp_path / "logs"
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "gpr_loc.cli", "launch", "--log-dir", str(log_dir)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
+    )
+    expected = {spec.name for spec in GRAPH}
+    try:
+        seen = probe.spin_until(lambda: expected <= set(probe.node.get_node_names()), timeout_s=30)
+        assert seen, f"nodes on the graph: {sorted(probe.node.get_node_names())}"
+        assert launcher.poll() is None
+        t0 = time.monotonic()
+        launcher.send_signal(signal.SIGINT)
+        rc = launcher.wait(timeout=10)
+        stop_s = time.monotonic() - t0
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    output = launcher.stdout.read().decode()
+    assert rc == 0, output
+    assert stop_s < 5.0, output
+    assert "all nodes exited 0" in output
+    for spec in GRAPH:
+        log = (log_dir / f"{spec.name}.log").read_text()
+        assert "Traceback" not in log, log
+
+
+def test_launcher_with_fail_fast_stops_the_graph_when_a_node_dies(tmp_path, probe):
+    params = tmp_path / "bad.yaml"
+    # diagnostics_period_s <= 0 makes rclpy refuse the timer: the node dies at start-up
+    params.write_text("gpr_odom:\n  ros__parameters:\n    diagnostics_period_s: -1.0\n")
+    launcher = subprocess.run(
+        [sys.executable, "-m", "gpr_loc.cli", "launch", "--params", str(params), "--fail-fast",
+         "--log-dir", str(tmp_path / "logs")],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert launcher.returncode == 1
+    assert "gpr_odom exited with code" in launcher.stderr
+
+
+def test_launcher_refuses_a_params_file_with_an_unknown_key_before_starting_anything(tmp_path):
+    params = tmp_path / "typo.yaml"
+    params.write_text("gpr_fusion:\n  ros__parameters:\n    imu_samples_per_keyfrme: 20\n")
+    result = subprocess.run([sys.executable, "-m", "gpr_loc.cli", "launch", "--params", str(params)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert str(params) in result.stderr and "imu_samples_per_keyfrme" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
