@@ -28,7 +28,7 @@ class PreprocNode(GprNode[PreprocConfig]):
         self.frame_id = "gpr_link"
         self.pub = self.create_publisher(BScanPair, PAIR_TOPIC, RELIABLE_QOS)
         self.create_subscription(GprTrace, TRACE_TOPIC, self.on_trace, SENSOR_QOS)
-        self.set_diagnostic("look-ahead latency [s]", f"{self.core.latency_s:.3f}")
+        self.set_diagnostic("look-ahead latency [s]", f"{self.core.lookahead_s():.3f}")
 
     def on_trace(self, msg: GprTrace) -> None:
         self.counters.receive(TRACE_TOPIC)

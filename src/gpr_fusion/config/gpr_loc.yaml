@@ -1,0 +1,209 @@
+# gpr-loc parameters: one section per node, ROS 2 --params-file format.
+# Generated from the node configs by `gpr-loc launch --write-params FILE`; every value is
+# documented as: meaning [unit]; range; default. Start the graph with
+#   gpr-loc launch --params THIS_FILE            (this machine, one process per node)
+#   ros2 launch gpr_fusion gpr_loc.launch.py params:=THIS_FILE   (a real ROS 2 Jazzy install)
+
+# gpr_preproc: raw traces -> preprocessed, overlapping B-scan pairs
+gpr_preproc:
+  ros__parameters:
+    # samples per trace (fast-time length) [samples]; range 16..4096; default 201
+    n_samples: 201
+    # fast-time sample interval (5 GHz) [ns]; range 0.001..100.0; default 0.2
+    sample_interval_ns: 0.2
+    # amplitude of a full-scale count (32767); mV = counts / 32767 * full_scale_mv [mV]; range 1e-06..1000000.0; default 50.0
+    full_scale_mv: 50.0
+    # nominal trace rate, used only to state latencies in seconds [Hz]; range 0.1..10000.0; default 20.0
+    nominal_trace_rate_hz: 20.0
+    # a stamp step above this starts a new segment (nothing is glued across it) [s]; range 1e-06..3600.0; default 0.25
+    gap_threshold_s: 0.25
+    # subtract a centred moving mean trace (along the track); default false
+    background_enabled: false
+    # traces in the centred moving mean (odd); look-ahead (B-1)/2 [traces]; range 3..2001; default 51
+    background_traces: 51
+    # subtract a least-squares polynomial over each trace; default true
+    dewow_enabled: true
+    # degree of the dewow polynomial [-]; range 0..8; default 3
+    dewow_degree: 3
+    # zero-phase Butterworth filter along fast time (sosfiltfilt); default true
+    butter_enabled: true
+    # Butterworth response; one of bandpass|lowpass|highpass; default bandpass
+    butter_kind: bandpass
+    # Butterworth order (per pass) [-]; range 1..10; default 4
+    butter_order: 4
+    # Butterworth low cut-off (bandpass, highpass) [MHz]; range 0.001..1000000.0; default 100.0
+    butter_low_mhz: 100.0
+    # Butterworth high cut-off (bandpass, lowpass) [MHz]; range 0.001..1000000.0; default 1200.0
+    butter_high_mhz: 1200.0
+    # FIR band-pass along fast time, applied forward and backward; default true
+    fir_enabled: true
+    # FIR length (odd) [taps]; range 3..1001; default 101
+    fir_taps: 101
+    # FIR pass-band low edge [MHz]; range 0.001..1000000.0; default 200.0
+    fir_low_mhz: 200.0
+    # FIR pass-band high edge [MHz]; range 0.001..1000000.0; default 850.0
+    fir_high_mhz: 850.0
+    # window of the FIR design (scipy.signal.firwin); one of triang|hamming|hann|blackman|boxcar; default triang
+    fir_window: triang
+    # shift each trace so its first airwave peak lands on zero_time_sample; default true
+    zero_time_enabled: true
+    # sample where the airwave peak is put [sample]; range 0..4095; default 10
+    zero_time_sample: 10
+    # the airwave is searched in the first this many samples [samples]; range 2..4096; default 100
+    airwave_search_samples: 100
+    # first sample with |x| above this fraction of the search-range maximum starts the airwave [-]; range 0.01..1.0; default 0.5
+    airwave_threshold_frac: 0.5
+    # the peak of |x| is taken within this many samples after that first sample [samples]; range 1..1000; default 10
+    airwave_peak_samples: 10
+    # spreading-and-exponential-compensation gain t^b * exp(a t); default true
+    sec_enabled: true
+    # SEC exponential rate a (t in samples) [1/sample]; range 0.0..1.0; default 0.03
+    sec_a: 0.03
+    # SEC power b [-]; range 0.0..5.0; default 0.7
+    sec_b: 0.7
+    # SEC gain is held flat after this sample [sample]; range 0..4095; default 80
+    sec_threshold_sample: 80
+    # per-trace wavelet soft-threshold denoising (universal threshold); default true
+    wavelet_enabled: true
+    # PyWavelets wavelet; one of haar|db2|db4|db6|sym4|sym6|sym8|coif2; default db4
+    wavelet_name: db4
+    # decomposition levels [-]; range 1..10; default 3
+    wavelet_level: 3
+    # multiplier on the universal threshold sigma*sqrt(2 ln n) [-]; range 0.0..10.0; default 1.0
+    wavelet_threshold_scale: 1.0
+    # 1-D Gaussian smoothing along the track (across traces); default true
+    gauss_enabled: true
+    # Gaussian sigma along the track [traces]; range 0.05..50.0; default 1.0
+    gauss_sigma_traces: 1.0
+    # kernel radius in sigmas: radius = int(truncate*sigma + 0.5) traces [sigma]; range 0.5..10.0; default 3.0
+    gauss_truncate: 3.0
+    # traces per B-scan window (W) [traces]; range 2..4096; default 64
+    window_traces: 64
+    # a new pair every k traces; a pair is windows k traces apart (k) [traces]; range 1..4096; default 8
+    pair_step_traces: 8
+    # rows (depth samples) of the output windows by linear interpolation; 0 keeps n_samples [rows]; range 0..4096; default 0
+    resample_rows: 0
+
+# gpr_saliency: HVS-Net gate decision per B-scan pair
+gpr_saliency:
+  ros__parameters:
+    # HVS-Net weights file (.pt with manifest); empty = the shipped weights; default 
+    weights: ''
+    # branches of HVS-Net to use; one of hvs|hv|hs|vs; default hvs
+    variant: hvs
+    # decision threshold on the salient score; -1 = the one chosen on validation (manifest); range -1.0..1.0; default -1.0
+    threshold: -1.0
+    # torch intra-op threads [threads]; range 1..16; default 1
+    num_threads: 1
+
+# gpr_odom: GPR-OdomNet displacement of gated pairs -> forward-velocity observations
+gpr_odom:
+  ros__parameters:
+    # GPR-OdomNet weights file (.pt with manifest); empty = the shipped weights; default 
+    weights: ''
+    # estimate only pairs HVS-Net marked salient (intermittent fusion); false = every pair (continuous); default true
+    gate: true
+    # pairs and decisions waiting for their partner, by pair index; older ones are dropped and counted [entries]; range 1..10000; default 64
+    match_buffer: 64
+    # torch intra-op threads [threads]; range 1..16; default 1
+    num_threads: 1
+    # frame of the published velocity (body frame, REP-105); default base_link
+    frame_id: base_link
+
+# gpr_fusion: iSAM2 fusion of IMU, wheel encoder and GPR velocity -> /odometry
+gpr_fusion:
+  ros__parameters:
+    # fuse GPR forward-speed observations (false: IMU + wheel encoder only); default true
+    use_gpr: true
+    # magnitude of gravity in the odom frame [m/s^2]; range 9.7..9.9; default 9.80665
+    gravity_mps2: 9.80665
+    # gyroscope white-noise density [rad/s/sqrt(Hz)]; range 1e-06..1.0; default 0.00228
+    imu_gyro_noise_density: 0.00228
+    # accelerometer white-noise density [m/s^2/sqrt(Hz)]; range 1e-06..10.0; default 0.00827
+    imu_accel_noise_density: 0.00827
+    # gyroscope bias random walk [rad/s^2/sqrt(Hz)]; range 1e-09..1.0; default 5.02e-05
+    imu_gyro_bias_random_walk: 5.02e-05
+    # accelerometer bias random walk [m/s^3/sqrt(Hz)]; range 1e-09..10.0; default 0.000133
+    imu_accel_bias_random_walk: 0.000133
+    # preintegration position integration noise [m/sqrt(Hz)]; range 1e-09..1.0; default 0.0001
+    imu_integration_sigma: 0.0001
+    # longest span one IMU sample is held for; beyond it the interval is an IMU gap [s]; range 0.001..1.0; default 0.05
+    imu_max_hold_s: 0.05
+    # factor on the IMU noise densities for an interval with an IMU gap; range 1.0..10000.0; default 30.0
+    imu_gap_noise_scale: 30.0
+    # accelerometer readings above this are rejected [m/s^2]; range 1.0..10000.0; default 160.0
+    imu_max_accel_mps2: 160.0
+    # gyroscope readings above this are rejected [rad/s]; range 0.1..1000.0; default 35.0
+    imu_max_gyro_radps: 35.0
+    # IMU samples since the last keyframe that trigger a new one (N) [samples]; range 1..10000; default 20
+    keyframe_imu_samples: 20
+    # time since the last keyframe (ROS clock) that triggers a new one [s]; range 0.005..5.0; default 0.25
+    keyframe_timer_interval_s: 0.25
+    # a keyframe interval longer than this resets the graph (must stay below the lag) [s]; range 0.01..60.0; default 2.0
+    max_keyframe_gap_s: 2.0
+    # fixed-lag smoother window; older keyframes are marginalised [s]; range 0.1..600.0; default 5.0
+    smoother_lag_s: 5.0
+    # iSAM2 linear factorization; one of QR|CHOLESKY; default QR
+    factorization: QR
+    # iSAM2 relinearization threshold on the tangent delta; range 0.0..10.0; default 0.1
+    relinearize_threshold: 0.1
+    # iSAM2 checks for relinearization every this many updates; range 1..100; default 1
+    relinearize_skip: 1
+    # compute pose/twist marginal covariances after every update; default true
+    compute_covariance: true
+    # factor on the reported wheel-speed sigma for the forward component; range 0.01..1000.0; default 1.0
+    wheel_forward_sigma_scale: 1.0
+    # floor of the forward wheel-speed sigma [m/s]; range 1e-06..10.0; default 0.01
+    wheel_forward_sigma_min_mps: 0.01
+    # non-holonomic sigma of the lateral body velocity [m/s]; range 1e-06..10.0; default 0.05
+    wheel_lateral_sigma_mps: 0.05
+    # non-holonomic sigma of the vertical body velocity [m/s]; range 1e-06..10.0; default 0.05
+    wheel_vertical_sigma_mps: 0.05
+    # wheel-speed variances above this are rejected [m^2/s^2]; range 1e-09..1000000.0; default 100.0
+    wheel_max_variance: 100.0
+    # wheel speeds above this are rejected [m/s]; range 0.1..100.0; default 10.0
+    wheel_max_speed_mps: 10.0
+    # factor on the reported GPR speed sigma; range 0.01..1000.0; default 1.0
+    gpr_sigma_scale: 1.0
+    # floor of the GPR speed sigma [m/s]; range 1e-06..10.0; default 0.005
+    gpr_sigma_min_mps: 0.005
+    # GPR speed variances above this are rejected [m^2/s^2]; range 1e-09..1000000.0; default 100.0
+    gpr_max_variance: 100.0
+    # GPR speeds above this are rejected [m/s]; range 0.1..100.0; default 10.0
+    gpr_max_speed_mps: 10.0
+    # GPR observations spanning more than this are rejected [s]; range 0.01..600.0; default 30.0
+    gpr_max_window_s: 30.0
+    # GPR observations waiting for their keyframe; more are dropped; range 1..100000; default 200
+    gpr_max_pending: 200
+    # IMU samples averaged for gravity alignment [samples]; range 1..100000; default 100
+    init_imu_samples: 100
+    # per-axis accel std below which the start-up window counts as static [m/s^2]; range 0.0..10.0; default 0.4
+    init_static_accel_std_mps2: 0.4
+    # per-axis gyro std below which the start-up window counts as static [rad/s]; range 0.0..10.0; default 0.1
+    init_static_gyro_std_radps: 0.1
+    # prior sigma of roll/pitch after a static alignment [rad]; range 1e-06..3.0; default 0.02
+    init_tilt_sigma_rad: 0.02
+    # prior sigma of roll/pitch when not static [rad]; range 1e-06..3.0; default 0.1
+    init_tilt_sigma_moving_rad: 0.1
+    # prior sigma of yaw (the odom frame's yaw is fixed) [rad]; range 1e-06..3.0; default 0.001
+    init_yaw_sigma_rad: 0.001
+    # prior sigma of the first position [m]; range 1e-06..100.0; default 0.001
+    init_position_sigma_m: 0.001
+    # prior sigma of the first velocity when static [m/s]; range 1e-06..10.0; default 0.02
+    init_velocity_sigma_mps: 0.02
+    # prior sigma of the first velocity when not static [m/s]; range 1e-06..10.0; default 0.5
+    init_velocity_sigma_moving_mps: 0.5
+    # prior sigma of the gyro bias (static: around the mean) [rad/s]; range 1e-09..1.0; default 0.005
+    init_gyro_bias_sigma_radps: 0.005
+    # prior sigma of the gyro bias when not static [rad/s]; range 1e-09..1.0; default 0.05
+    init_gyro_bias_sigma_moving_radps: 0.05
+    # prior sigma of the accelerometer bias [m/s^2]; range 1e-09..10.0; default 0.1
+    init_accel_bias_sigma_mps2: 0.1
+    # estimated speeds above this reset the graph [m/s]; range 0.1..1000.0; default 15.0
+    sanity_max_speed_mps: 15.0
+    # estimated gyro biases above this reset the graph [rad/s]; range 0.0001..100.0; default 0.5
+    sanity_max_gyro_bias_radps: 0.5
+    # estimated accel biases above this reset the graph [m/s^2]; range 0.001..100.0; default 3.0
+    sanity_max_accel_bias_mps2: 3.0
+    # a stamp or clock going back by more than this resets the graph (bag loop); less is rejected [s]; range 0.0..3600.0; default 1.0
+    clock_jump_back_s: 1.0
