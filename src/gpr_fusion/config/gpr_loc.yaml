@@ -143,6 +143,8 @@ gpr_fusion:
     max_keyframe_gap_s: 2.0
     # fixed-lag smoother window; older keyframes are marginalised [s]; range 0.1..600.0; default 5.0
     smoother_lag_s: 5.0
+    # smoother timestamps are floored to blocks of this length, so keyframes leave the window a block at a time (per-keyframe marginalisation makes gtsam's fixed-lag smoother re-eliminate a growing part of the tree, then all of it) [s]; range 0.001..60.0; default 0.5
+    marginalize_block_s: 0.5
     # iSAM2 linear factorization; one of QR|CHOLESKY; default QR
     factorization: QR
     # iSAM2 relinearization threshold on the tangent delta; range 0.0..10.0; default 0.1
