@@ -62,7 +62,8 @@ class NodeProcess:
             self._log.close()
 
     def output(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors="replace")
 
 
@@ -119,3 +120,34 @@ def probe() -> Iterator[Probe]:
     probe = Probe()
     yield probe
     probe.close()
+
+
+TINY_T0_NS = 1_613_063_708_123_456_789
+
+
+@pytest.fixture
+def tiny_sequence(tmp_path: Path) -> Path:
+    """Three seconds of sensor data in the CMU-GPR layout (random values, stamps floats would round).
+
+    For tests of formats and plumbing; physics comes from the generator (gpr_sim).
+    """
+    import numpy as np
+
+    from bag_convert.csv_io import write_sequence
+    from bag_convert.tables import GprTable, ImuTable, TotalStationTable, WheelTable
+
+    rng = np.random.default_rng(7)
+    t_gpr = TINY_T0_NS + np.arange(60) * 50_000_001
+    t_imu = TINY_T0_NS + 3 + np.arange(600) * 5_000_000
+    t_we = TINY_T0_NS + 7 + np.arange(300) * 10_000_000
+    t_ts = TINY_T0_NS + 11 + np.arange(15) * 200_000_000
+    tables = {
+        "gpr": GprTable(t_ns=t_gpr, counts=rng.integers(-32768, 32767, (t_gpr.size, 201)).astype(np.int16)),
+        "imu": ImuTable(t_ns=t_imu, accel_mps2=rng.normal(0, 1, (t_imu.size, 3)) + [0, 0, 9.81],
+                        gyro_radps=rng.normal(0, 0.1, (t_imu.size, 3)),
+                        orient_wxyz=np.tile([1.0, 0.0, 0.0, 0.0], (t_imu.size, 1))),
+        "wheel": WheelTable(t_ns=t_we, dist_m=np.round(np.linspace(0, 1.5, t_we.size) / 6e-4) * 6e-4),
+        "total_station": TotalStationTable(t_ns=t_ts, pos_m=rng.normal(0, 1, (t_ts.size, 3))),
+    }
+    name = f"{TINY_T0_NS // 10**9}-{TINY_T0_NS % 10**9}-nsh_b-cmu-gpr"
+    return write_sequence(tables, tmp_path / "data", name=name)

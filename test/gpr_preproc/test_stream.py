@@ -79,10 +79,22 @@ def test_the_next_trace_after_a_flush_starts_a_new_segment_with_indices_continui
     t, counts = make_sequence(40)
     proc = StreamingPreprocessor(cfg)
     first = [p for t_i, c in zip(t, counts, strict=True) for p in proc.push(int(t_i), c)] + proc.flush()
-    second = [p for t_i, c in zip(t, counts, strict=True) for p in proc.push(int(t_i), c)] + proc.flush()
+    later = t + (t[-1] - t[0]) + 50_000_000  # the stream resumes right after, no gap in the stamps
+    second = [p for t_i, c in zip(later, counts, strict=True) for p in proc.push(int(t_i), c)] + proc.flush()
     assert [p.pair_index for p in second] == list(range(len(first), 2 * len(first)))
     assert {p.segment for p in second} == {1}
     np.testing.assert_array_equal(second[0].curr, first[0].curr)
+
+
+def test_a_flush_keeps_the_last_stamp_so_an_older_trace_is_still_rejected(make_sequence):
+    t, counts = make_sequence(20)
+    proc = StreamingPreprocessor(PreprocConfig(window_traces=8, pair_step_traces=4))
+    for t_i, c in zip(t, counts, strict=True):
+        proc.push(int(t_i), c)
+    proc.flush()
+    with pytest.raises(MalformedTraceError) as info:
+        proc.push(int(t[5]), counts[5])
+    assert info.value.reason == "stamp_backwards"
 
 
 def test_lookahead_is_the_sum_of_the_along_track_radii_and_stated_in_seconds():

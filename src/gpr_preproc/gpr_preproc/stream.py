@@ -180,10 +180,11 @@ class StreamingPreprocessor:
         return out
 
     def flush(self) -> list[BScanPair]:
-        """End of stream: finish the current segment as batch does; the next trace starts a new one."""
-        out = self._finish_segment()
-        self._last_t_ns = None
-        return out
+        """End of stream: finish the current segment as batch does; the next trace starts a new one.
+
+        The last stamp is kept, so a later trace must still be newer (`reset` forgets it).
+        """
+        return self._finish_segment()
 
     # --- internals -------------------------------------------------------------------
 

@@ -16,7 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("sequence", type=Path, metavar="SEQUENCE_DIR", help="the sequence folder")
     parser.add_argument("-o", "--out", type=Path, default=None, metavar="BAG",
-                        help="output bag folder (default: SEQUENCE_DIR.bag beside the folder)")
+                        help="output bag folder (default: SEQUENCE_DIR_bag beside the folder)")
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap", help="bag storage (default mcap)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     parser.add_argument("--skip-bad", action="store_true",
