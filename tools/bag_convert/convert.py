@@ -65,20 +65,21 @@ def convert_sequence(
             raise OutputExistsError(f"{out}: exists and is not a rosbag2 bag; not replacing it")
         shutil.rmtree(out)
     seq = read_sequence(Path(seq_dir), skip_bad=skip_bad)
-    streams = [
-        m.gpr_messages(seq.gpr),
-        m.imu_messages(seq.imu, use_orientation=use_imu_orientation),
-        m.wheel_messages(seq.wheel),
-        m.ground_truth_messages(seq.total_station),
+    batches = [
+        m.gpr_batch(seq.gpr),
+        m.imu_batch(seq.imu, use_orientation=use_imu_orientation),
+        m.wheel_batch(seq.wheel),
+        m.ground_truth_batch(seq.total_station),
     ]
-    total = len(seq.gpr.t_ns) + len(seq.imu.t_ns) + len(seq.wheel.t_ns) + len(seq.total_station.t_ns)
+    total = sum(len(b.t_ns) for b in batches)
     summary = ConversionSummary(bag=out, dropped=[str(row) for row in seq.dropped])
     store = gpr_typestore()
     with Writer(out, version=9, storage_plugin=STORAGE[storage]) as writer:
         connections = {topic: writer.add_connection(topic, msgtype, typestore=store)
                        for topic, msgtype in m.MSGTYPES.items()}
-        merged = heapq.merge(*streams, key=lambda msg: msg.t_ns)
-        for msg in tqdm(merged, total=total, unit="msg", disable=not progress, desc=out.name, leave=False):
-            writer.write(connections[msg.topic], msg.t_ns, msg.data)
-            summary.counts[msg.topic] += 1
+        merged = heapq.merge(*(zip(b.t_ns.tolist(), [b.topic] * len(b.data), b.data, strict=True) for b in batches))
+        for t_ns, topic, data in tqdm(merged, total=total, unit="msg", disable=not progress, desc=out.name,
+                                      leave=False, mininterval=0.5):
+            writer.write(connections[topic], t_ns, data)
+        summary.counts.update({b.topic: len(b.data) for b in batches})
     return summary

@@ -1,4 +1,4 @@
-"""CMU-GPR tables -> ROS 2 messages (rosbags classes), one builder per topic.
+"""CMU-GPR tables -> serialized ROS 2 messages, one batch per topic.
 
 Topics, types and frames (REP-103/105/145):
 
@@ -18,17 +18,18 @@ topic                      type                             content
 =========================  ===============================  ==========================================
 
 The IMU covariances are the discrete-time variances of the white noise at the log's rate:
-density² × rate (gyro 2.28e-3 rad/s/√Hz, accel 8.27e-3 m/s²/√Hz).
+density² × rate (gyro 2.28e-3 rad/s/√Hz, accel 8.27e-3 m/s²/√Hz). Every topic is one fixed-layout
+run, serialized at once by `bag_convert.cdr_batch`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from bag_convert import schema, wheel
+from bag_convert.cdr_batch import serialize_batch
 from bag_convert.typestore import gpr_typestore
 
 TRACE_TOPIC = "/gpr/trace"
@@ -55,100 +56,75 @@ MSGTYPES = {
 
 
 @dataclass(frozen=True)
-class Message:
-    """One serialized message, ready for a bag: topic, stamp [ns] and CDR bytes."""
+class TopicBatch:
+    """All messages of one topic: stamps t_ns (N,) int64 and their CDR bytes (N,)."""
 
     topic: str
-    t_ns: int
-    data: bytes
+    t_ns: np.ndarray
+    data: list[bytes]
 
 
-class _Builder:
-    """Message classes of the gpr-loc type store, and a header/stamp helper."""
+def _stamps(t_ns: np.ndarray) -> dict[str, np.ndarray]:
+    sec, nanosec = np.divmod(np.asarray(t_ns, dtype=np.int64), 1_000_000_000)
+    return {"header.stamp.sec": sec, "header.stamp.nanosec": nanosec}
 
-    def __init__(self) -> None:
-        self.store = gpr_typestore()
-        t = self.store.types
-        self.Time = t["builtin_interfaces/msg/Time"]
-        self.Header = t["std_msgs/msg/Header"]
-        self.Vector3 = t["geometry_msgs/msg/Vector3"]
-        self.Quaternion = t["geometry_msgs/msg/Quaternion"]
-        self.Point = t["geometry_msgs/msg/Point"]
-        self.Pose = t["geometry_msgs/msg/Pose"]
-        self.Twist = t["geometry_msgs/msg/Twist"]
-        self.PoseWithCovariance = t["geometry_msgs/msg/PoseWithCovariance"]
-        self.TwistWithCovariance = t["geometry_msgs/msg/TwistWithCovariance"]
 
-    def header(self, t_ns: int, frame_id: str):  # noqa: ANN201 - rosbags Header
-        sec, nanosec = divmod(int(t_ns), 1_000_000_000)
-        return self.Header(stamp=self.Time(sec=sec, nanosec=nanosec), frame_id=frame_id)
-
-    def serialize(self, msg: object, topic: str) -> bytes:
-        return bytes(self.store.serialize_cdr(msg, MSGTYPES[topic]))
+def _batch(topic: str, t_ns: np.ndarray, values: dict, strings: dict[str, str]) -> TopicBatch:
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    data = serialize_batch(gpr_typestore(), MSGTYPES[topic], len(t_ns), {**_stamps(t_ns), **values},
+                           strings=strings)
+    return TopicBatch(topic, t_ns, data)
 
 
 def _rate_hz(t_ns: np.ndarray) -> float:
     return 1e9 / float(np.median(np.diff(t_ns))) if t_ns.size > 1 else 200.0
 
 
-def gpr_messages(table, b: _Builder | None = None) -> Iterator[Message]:
+def gpr_batch(table) -> TopicBatch:  # noqa: ANN001 - bag_convert.tables.GprTable
     """`/gpr/trace` for each row of a GprTable (t_ns (N,), counts (N, 201) int16)."""
-    b = b or _Builder()
-    GprTrace = b.store.types["gpr_msgs/msg/GprTrace"]
-    interval_s = schema.SAMPLE_INTERVAL_PS * 1e-12
-    factor = schema.MV_FULL_SCALE / schema.COUNTS_FULL_SCALE
-    counts = np.ascontiguousarray(table.counts, dtype=np.int16)
-    for t_ns, row in zip(table.t_ns.tolist(), counts, strict=True):
-        msg = GprTrace(header=b.header(t_ns, GPR_FRAME), samples=row, sample_interval_s=interval_s,
-                       counts_to_mv=factor)
-        yield Message(TRACE_TOPIC, t_ns, b.serialize(msg, TRACE_TOPIC))
+    return _batch(TRACE_TOPIC, table.t_ns, {
+        "samples": np.asarray(table.counts, dtype=np.int16),
+        "sample_interval_s": schema.SAMPLE_INTERVAL_PS * 1e-12,
+        "counts_to_mv": schema.MV_FULL_SCALE / schema.COUNTS_FULL_SCALE,
+    }, {"header.frame_id": GPR_FRAME})
 
 
-def imu_messages(table, *, use_orientation: bool = False, b: _Builder | None = None) -> Iterator[Message]:
+def imu_batch(table, *, use_orientation: bool = False) -> TopicBatch:  # noqa: ANN001 - ImuTable
     """`/imu/data` for each row of an ImuTable (t_ns, accel_mps2 (N,3), gyro_radps (N,3), orient_wxyz (N,4))."""
-    b = b or _Builder()
-    Imu = b.store.types["sensor_msgs/msg/Imu"]
-    rate_hz = _rate_hz(table.t_ns)
-    gyro_cov = np.diag([GYRO_NOISE_DENSITY**2 * rate_hz] * 3).ravel()
-    accel_cov = np.diag([ACCEL_NOISE_DENSITY**2 * rate_hz] * 3).ravel()
-    no_orientation_cov = np.zeros(9)
-    no_orientation_cov[0] = -1.0
-    orient_cov = np.diag([1e-3] * 3).ravel() if use_orientation else no_orientation_cov
-    for t_ns, a, g, q in zip(table.t_ns.tolist(), table.accel_mps2.tolist(), table.gyro_radps.tolist(),
-                             table.orient_wxyz.tolist(), strict=True):
-        quat = b.Quaternion(x=q[1], y=q[2], z=q[3], w=q[0]) if use_orientation else b.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
-        msg = Imu(header=b.header(t_ns, IMU_FRAME), orientation=quat, orientation_covariance=orient_cov,
-                  angular_velocity=b.Vector3(x=g[0], y=g[1], z=g[2]), angular_velocity_covariance=gyro_cov,
-                  linear_acceleration=b.Vector3(x=a[0], y=a[1], z=a[2]),
-                  linear_acceleration_covariance=accel_cov)
-        yield Message(IMU_TOPIC, t_ns, b.serialize(msg, IMU_TOPIC))
+    rate_hz = _rate_hz(np.asarray(table.t_ns))
+    values = {
+        "angular_velocity_covariance": np.diag([GYRO_NOISE_DENSITY**2 * rate_hz] * 3).ravel(),
+        "linear_acceleration_covariance": np.diag([ACCEL_NOISE_DENSITY**2 * rate_hz] * 3).ravel(),
+    }
+    for i, axis in enumerate("xyz"):
+        values[f"angular_velocity.{axis}"] = table.gyro_radps[:, i]
+        values[f"linear_acceleration.{axis}"] = table.accel_mps2[:, i]
+    if use_orientation:
+        for i, axis in enumerate("wxyz"):
+            values[f"orientation.{axis}"] = table.orient_wxyz[:, i]
+        values["orientation_covariance"] = np.diag([1e-3] * 3).ravel()
+    else:  # REP-145: no orientation estimate
+        values["orientation.w"] = 1.0
+        values["orientation_covariance"] = np.array([-1.0] + [0.0] * 8)
+    return _batch(IMU_TOPIC, table.t_ns, values, {"header.frame_id": IMU_FRAME})
 
 
-def wheel_messages(table, *, b: _Builder | None = None) -> Iterator[Message]:
+def wheel_batch(table) -> TopicBatch:  # noqa: ANN001 - WheelTable
     """`/wheel/odometry` for each row of a WheelTable (t_ns (N,), dist_m (N,))."""
-    b = b or _Builder()
-    Odometry = b.store.types["nav_msgs/msg/Odometry"]
     v_mps, var = wheel.forward_speed(table.t_ns, table.dist_m)
-    pose_cov = np.diag([1e-4] + [UNKNOWN_VARIANCE] * 5).ravel()
-    for t_ns, d, v, vv in zip(table.t_ns.tolist(), table.dist_m.tolist(), v_mps.tolist(), var.tolist(),
-                              strict=True):
-        twist_cov = np.diag([vv] + [UNKNOWN_VARIANCE] * 5).ravel()
-        msg = Odometry(
-            header=b.header(t_ns, ODOM_FRAME), child_frame_id=BASE_FRAME,
-            pose=b.PoseWithCovariance(pose=b.Pose(position=b.Point(x=d, y=0.0, z=0.0),
-                                                  orientation=b.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
-                                      covariance=pose_cov),
-            twist=b.TwistWithCovariance(twist=b.Twist(linear=b.Vector3(x=v, y=0.0, z=0.0),
-                                                      angular=b.Vector3(x=0.0, y=0.0, z=0.0)),
-                                        covariance=twist_cov),
-        )
-        yield Message(WHEEL_TOPIC, t_ns, b.serialize(msg, WHEEL_TOPIC))
+    n = len(v_mps)
+    twist_cov = np.tile(np.diag([0.0] + [UNKNOWN_VARIANCE] * 5).ravel(), (n, 1))
+    twist_cov[:, 0] = var
+    return _batch(WHEEL_TOPIC, table.t_ns, {
+        "pose.pose.position.x": table.dist_m,
+        "pose.pose.orientation.w": 1.0,
+        "pose.covariance": np.diag([1e-4] + [UNKNOWN_VARIANCE] * 5).ravel(),
+        "twist.twist.linear.x": v_mps,
+        "twist.covariance": twist_cov,
+    }, {"header.frame_id": ODOM_FRAME, "child_frame_id": BASE_FRAME})
 
 
-def ground_truth_messages(table, *, b: _Builder | None = None) -> Iterator[Message]:
+def ground_truth_batch(table) -> TopicBatch:  # noqa: ANN001 - TotalStationTable
     """`/ground_truth/position` for each row of a TotalStationTable (t_ns (N,), pos_m (N,3))."""
-    b = b or _Builder()
-    PointStamped = b.store.types["geometry_msgs/msg/PointStamped"]
-    for t_ns, p in zip(table.t_ns.tolist(), table.pos_m.tolist(), strict=True):
-        msg = PointStamped(header=b.header(t_ns, GROUND_TRUTH_FRAME), point=b.Point(x=p[0], y=p[1], z=p[2]))
-        yield Message(GROUND_TRUTH_TOPIC, t_ns, b.serialize(msg, GROUND_TRUTH_TOPIC))
+    return _batch(GROUND_TRUTH_TOPIC, table.t_ns, {f"point.{axis}": table.pos_m[:, i] for i, axis in enumerate("xyz")},
+                  {"header.frame_id": GROUND_TRUTH_FRAME})
