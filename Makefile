@@ -8,7 +8,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip --disable-pip-version-check
 PKGS   := src/gpr_common src/gpr_preproc src/gpr_saliency src/gpr_odom src/gpr_fusion .
-MSGS   := $(wildcard src/gpr_msgs/msg/*.msg src/vendor/*/msg/*.msg) src/gpr_msgs/CMakeLists.txt src/gpr_msgs/package.xml
+MSGS   := $(wildcard src/gpr_msgs/msg/*.msg src/vendor/*/msg/*.msg src/gpr_msgs/CMakeLists.txt src/gpr_msgs/package.xml src/vendor/*/CMakeLists.txt)
 PYTEST_ARGS ?=
 
 .PHONY: setup test demo train lint clean

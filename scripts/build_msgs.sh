@@ -25,10 +25,19 @@ cmake_bin=$(command -v "$venv/bin/cmake" || command -v cmake) || {
 export AMENT_PREFIX_PATH="$venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export PATH="$venv/bin:$PATH"
-"$cmake_bin" -S "$top/src/gpr_msgs" -B "$build" -DCMAKE_BUILD_TYPE=Release \
-  -DCMAKE_INSTALL_PREFIX="$venv" -DPython3_EXECUTABLE="$py" -DBUILD_TESTING=OFF \
-  -DCMAKE_INSTALL_MESSAGE=NEVER > "$build.configure.log" 2>&1 \
-  || { tail -n 30 "$build.configure.log" >&2; echo "build_msgs: configure failed, see $build.configure.log" >&2; exit 1; }
-"$cmake_bin" --build "$build" -j "$(nproc)" > "$build.build.log" 2>&1 \
-  || { tail -n 30 "$build.build.log" >&2; echo "build_msgs: build failed, see $build.build.log" >&2; exit 1; }
-"$cmake_bin" --install "$build" > /dev/null
+build_one() {  # source_dir build_dir
+  "$cmake_bin" -S "$1" -B "$2" -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_INSTALL_PREFIX="$venv" -DPython3_EXECUTABLE="$py" -DBUILD_TESTING=OFF \
+    -DCMAKE_INSTALL_MESSAGE=NEVER > "$2.configure.log" 2>&1 \
+    || { tail -n 30 "$2.configure.log" >&2; echo "build_msgs: configure failed, see $2.configure.log" >&2; exit 1; }
+  "$cmake_bin" --build "$2" -j "$(nproc)" > "$2.build.log" 2>&1 \
+    || { tail -n 30 "$2.build.log" >&2; echo "build_msgs: build failed, see $2.build.log" >&2; exit 1; }
+  "$cmake_bin" --install "$2" > /dev/null
+}
+
+build_one "$top/src/gpr_msgs" "$build"
+# tf2_msgs/TFMessage for /tf: the PyPI wheels have no tf2_msgs; build Jazzy's definition unless present
+if ! "$py" -c 'import tf2_msgs.msg' 2>/dev/null || [ -f "$venv/share/tf2_msgs/gpr_loc_vendor" ]; then
+  build_one "$top/src/vendor/tf2_msgs" "$(dirname "$build")/tf2_msgs"
+  touch "$venv/share/tf2_msgs/gpr_loc_vendor"
+fi

@@ -4,10 +4,15 @@ Sensor inputs are best-effort with a history deep enough for 200 Hz bursts (REP-
 style); everything the graph produces is reliable.
 """
 
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: Subscriptions to sensor streams (/gpr/trace, /imu/data, /wheel/odometry): 5 s of IMU at 200 Hz.
 SENSOR_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
 
-#: Outputs of the graph and the links between its nodes.
+#: Outputs of the graph (/odometry, /diagnostics): reliable, volatile (what a default subscriber asks for).
 RELIABLE_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+
+#: Links between the graph's own nodes (/gpr/bscan_pair, /gpr/saliency, /gpr/velocity), on both ends:
+#: transient-local, so what a node publishes before its peer has been discovered (0.1-3 s) still arrives.
+LINK_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

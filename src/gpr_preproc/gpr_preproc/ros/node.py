@@ -12,7 +12,7 @@ from std_msgs.msg import Header
 
 from gpr_common.ros.convert import from_int16_field, ns_to_stamp, stamp_to_ns, to_float32_field
 from gpr_common.ros.node import GprNode
-from gpr_common.ros.qos import RELIABLE_QOS, SENSOR_QOS
+from gpr_common.ros.qos import LINK_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
 from gpr_preproc.config import PreprocConfig
 from gpr_preproc import bscan as core
@@ -29,7 +29,7 @@ class PreprocNode(GprNode[PreprocConfig]):
         super().__init__("gpr_preproc", PreprocConfig)
         self.core = StreamingPreprocessor(self.config)
         self.frame_id = "gpr_link"
-        self.pub = self.create_publisher(BScanPair, PAIR_TOPIC, RELIABLE_QOS)
+        self.pub = self.create_publisher(BScanPair, PAIR_TOPIC, LINK_QOS)
         self.create_subscription(GprTrace, TRACE_TOPIC, self.on_trace, SENSOR_QOS)
         self.set_diagnostic("look-ahead latency [s]", f"{self.core.lookahead_s():.3f}")
         self.last_receive_ns: int | None = None

@@ -9,7 +9,7 @@ from __future__ import annotations
 from gpr_msgs.msg import BScanPair, SaliencyDecision
 
 from gpr_common.ros.node import GprNode
-from gpr_common.ros.qos import RELIABLE_QOS
+from gpr_common.ros.qos import LINK_QOS
 from gpr_common.ros.runner import run_node
 from gpr_saliency.config import SaliencyConfig
 
@@ -20,8 +20,8 @@ DECISION_TOPIC = "/gpr/saliency"
 class SaliencyNode(GprNode[SaliencyConfig]):
     def __init__(self) -> None:
         super().__init__("gpr_saliency", SaliencyConfig)
-        self.pub = self.create_publisher(SaliencyDecision, DECISION_TOPIC, RELIABLE_QOS)
-        self.create_subscription(BScanPair, PAIR_TOPIC, self.on_pair, RELIABLE_QOS)
+        self.pub = self.create_publisher(SaliencyDecision, DECISION_TOPIC, LINK_QOS)
+        self.create_subscription(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
         self.set_diagnostic("model", "none (HVS-Net not built yet)")
 
     def on_pair(self, msg: BScanPair) -> None:
