@@ -1,0 +1,76 @@
+"""The public benchmark definition: it loads, keeps its rules, and refuses broken files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from gpr_sim.benchmark import (
+    BENCHMARK_PATH,
+    MIN_TEST_TRAVEL_M,
+    load_benchmark,
+    parse_benchmark,
+)
+from gpr_sim.errors import BenchmarkError
+from gpr_sim.sequence import trajectory_for
+
+
+def test_the_shipped_benchmark_meets_its_rules() -> None:
+    bench = load_benchmark()
+    assert bench.sites == ("gates_g", "nsh_b", "nsh_h")
+    for site in bench.sites:
+        assert sum(s.duration_s for s in bench.select(split="train", site=site)) >= 900.0
+        tests = bench.select(split="test", site=site)
+        assert len(tests) >= 3 and all(s.duration_s >= 150.0 for s in tests)
+        seeds = [s.seed for s in bench.select(site=site)]
+        assert len(seeds) == len(set(seeds))
+
+
+def test_every_test_sequence_travels_at_least_60_m() -> None:
+    for seq in load_benchmark().select(split="test"):
+        assert trajectory_for(seq.config()).travelled_m >= MIN_TEST_TRAVEL_M, seq
+
+
+def test_the_whole_benchmark_stays_small_enough_to_generate_quickly() -> None:
+    total_s = sum(s.duration_s for s in load_benchmark().sequences)
+    assert total_s <= 6000.0
+
+
+def test_a_benchmark_sequence_gives_its_generator_config() -> None:
+    seq = load_benchmark().select(split="test", site="nsh_b")[0]
+    cfg = seq.config()
+    assert (cfg.site, cfg.seed, cfg.duration_s) == ("nsh_b", seq.seed, seq.duration_s)
+
+
+def _doc() -> dict:
+    return yaml.safe_load(BENCHMARK_PATH.read_text())
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d["sites"]["nsh_b"]["train"].pop(), "sites.nsh_b.train: 720 s, need >= 900 s"),
+        (lambda d: d["sites"]["gates_g"]["test"].pop(), "sites.gates_g.test: 2 sequences"),
+        (lambda d: d["sites"]["nsh_h"]["test"][1].update(duration_s=100), "sites.nsh_h.test seed 902: 100 s"),
+        (lambda d: d["sites"]["nsh_h"]["test"][0].update(seed=101), "seed 101 is used twice"),
+        (lambda d: d["sites"].update(moon=d["sites"]["nsh_b"]), "unknown site 'moon'"),
+        (lambda d: d["sites"]["nsh_b"]["train"][0].update(seed=-1), "sites.nsh_b.train[0]: seed must be"),
+        (lambda d: d.update(version=2), "version: 1"),
+    ],
+)
+def test_a_broken_benchmark_is_refused_with_the_place_named(change, message: str) -> None:
+    doc = _doc()
+    change(doc)
+    with pytest.raises(BenchmarkError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        parse_benchmark(doc, source="bench.yaml")
+
+
+def test_a_missing_or_unparsable_file_is_a_benchmark_error(tmp_path: Path) -> None:
+    with pytest.raises(BenchmarkError, match="no such benchmark file"):
+        load_benchmark(tmp_path / "none.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sites: [\n")
+    with pytest.raises(BenchmarkError, match="not valid YAML"):
+        load_benchmark(bad)

@@ -1,0 +1,119 @@
+"""The public benchmark definition (``benchmark.yaml`` beside this module) and its rules.
+
+    from gpr_sim.benchmark import load_benchmark
+    for seq in load_benchmark().select(split="test", site="nsh_b"):
+        cfg = seq.config()          # a SimConfig for gpr_sim.simulate
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from bag_convert.schema import SITES
+from gpr_sim.config import SimConfig
+from gpr_sim.errors import BenchmarkError
+
+BENCHMARK_PATH = Path(__file__).with_name("benchmark.yaml")
+SPLITS = ("train", "test")
+MIN_TRAIN_S_PER_SITE = 900.0
+MIN_TEST_SEQUENCES = 3
+MIN_TEST_DURATION_S = 150.0
+MIN_TEST_TRAVEL_M = 60.0
+"""Travel each test sequence must cover; guaranteed by the trajectory's pace keeper (tested)."""
+
+
+@dataclass(frozen=True)
+class BenchmarkSequence:
+    """One benchmark sequence: where, which seed, how long, and in which split."""
+
+    site: str
+    seed: int
+    duration_s: float
+    split: str
+
+    def config(self, **overrides: Any) -> SimConfig:
+        """The generator config of this sequence (``overrides`` change sensor figures)."""
+        return SimConfig(site=self.site, seed=self.seed, duration_s=self.duration_s, **overrides)
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """All benchmark sequences, in file order."""
+
+    version: int
+    sequences: tuple[BenchmarkSequence, ...]
+
+    def select(self, *, split: str | None = None, site: str | None = None) -> list[BenchmarkSequence]:
+        """The sequences of one split and/or site (None: all)."""
+        return [s for s in self.sequences if split in (None, s.split) and site in (None, s.site)]
+
+    @property
+    def sites(self) -> tuple[str, ...]:
+        """The sites, in file order."""
+        return tuple(dict.fromkeys(s.site for s in self.sequences))
+
+
+def _entry(where: str, raw: Any, site: str, split: str) -> BenchmarkSequence:
+    if not isinstance(raw, dict) or set(raw) != {"seed", "duration_s"}:
+        raise BenchmarkError(f"{where}: expected {{seed: N, duration_s: S}}, got {raw!r}")
+    seed, duration = raw["seed"], raw["duration_s"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise BenchmarkError(f"{where}: seed must be a non-negative integer, got {seed!r}")
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0:
+        raise BenchmarkError(f"{where}: duration_s must be a positive number, got {duration!r}")
+    return BenchmarkSequence(site, seed, float(duration), split)
+
+
+def parse_benchmark(data: Any, *, source: str = "benchmark") -> Benchmark:
+    """Validate a loaded YAML document against the benchmark rules."""
+    if not isinstance(data, dict) or data.get("version") != 1 or not isinstance(data.get("sites"), dict):
+        raise BenchmarkError(f"{source}: expected 'version: 1' and a 'sites' mapping")
+    sequences: list[BenchmarkSequence] = []
+    seen: set[tuple[str, int]] = set()
+    for site, splits in data["sites"].items():
+        if site not in SITES:
+            raise BenchmarkError(f"{source}: unknown site {site!r} (known: {', '.join(SITES)})")
+        if not isinstance(splits, dict) or set(splits) != set(SPLITS):
+            raise BenchmarkError(f"{source}: sites.{site} must have exactly the splits {', '.join(SPLITS)}")
+        for split in SPLITS:
+            entries = splits[split]
+            if not isinstance(entries, list):
+                raise BenchmarkError(f"{source}: sites.{site}.{split} must be a list")
+            for i, raw in enumerate(entries):
+                seq = _entry(f"{source}: sites.{site}.{split}[{i}]", raw, site, split)
+                if (site, seq.seed) in seen:
+                    where = f"{source}: sites.{site}.{split}[{i}]"
+                    raise BenchmarkError(f"{where}: seed {seq.seed} is used twice")
+                seen.add((site, seq.seed))
+                sequences.append(seq)
+        train_s = sum(s.duration_s for s in sequences if s.site == site and s.split == "train")
+        if train_s < MIN_TRAIN_S_PER_SITE:
+            need = f"need >= {MIN_TRAIN_S_PER_SITE:.0f} s"
+            raise BenchmarkError(f"{source}: sites.{site}.train: {train_s:.0f} s, {need}")
+        tests = [s for s in sequences if s.site == site and s.split == "test"]
+        if len(tests) < MIN_TEST_SEQUENCES:
+            need = f"need >= {MIN_TEST_SEQUENCES}"
+            raise BenchmarkError(f"{source}: sites.{site}.test: {len(tests)} sequences, {need}")
+        for s in tests:
+            if s.duration_s < MIN_TEST_DURATION_S:
+                where = f"{source}: sites.{site}.test seed {s.seed}"
+                raise BenchmarkError(f"{where}: {s.duration_s:.0f} s, need >= {MIN_TEST_DURATION_S:.0f} s")
+    return Benchmark(1, tuple(sequences))
+
+
+def load_benchmark(path: str | Path | None = None) -> Benchmark:
+    """Load and validate the benchmark file (default: the one shipped with gpr_sim)."""
+    path = Path(path) if path is not None else BENCHMARK_PATH
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise BenchmarkError(f"{path}: no such benchmark file") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise BenchmarkError(f"{path}: not valid YAML ({exc})") from None
+    return parse_benchmark(data, source=str(path))

@@ -1,0 +1,44 @@
+# The gpr-loc public benchmark: the synthetic CMU-GPR sequences that every training and
+# evaluation run reads. A sequence is fully defined by (site, seed, duration_s) and is
+# generated with the default sensor figures of gpr_sim.config.SimConfig:
+#
+#     gpr-loc simulate --benchmark all --out data/benchmark
+#
+# Rules, checked whenever the file is loaded (gpr_sim.benchmark.load_benchmark):
+#   - per site, the train sequences add up to at least 900 s (15 min);
+#   - per site, at least 3 test sequences, each at least 150 s long (the trajectory design
+#     keeps the cart moving so that 150 s always cover more than 60 m; a test checks it);
+#   - a (site, seed) pair appears only once, so train and test never share a subsurface.
+# The whole benchmark (4500 s of data) generates in well under 2 minutes on one core.
+version: 1
+sites:
+  gates_g:
+    train:
+      - {seed: 101, duration_s: 240}
+      - {seed: 102, duration_s: 240}
+      - {seed: 103, duration_s: 240}
+      - {seed: 104, duration_s: 240}
+    test:
+      - {seed: 901, duration_s: 180}
+      - {seed: 902, duration_s: 180}
+      - {seed: 903, duration_s: 180}
+  nsh_b:
+    train:
+      - {seed: 101, duration_s: 240}
+      - {seed: 102, duration_s: 240}
+      - {seed: 103, duration_s: 240}
+      - {seed: 104, duration_s: 240}
+    test:
+      - {seed: 901, duration_s: 180}
+      - {seed: 902, duration_s: 180}
+      - {seed: 903, duration_s: 180}
+  nsh_h:
+    train:
+      - {seed: 101, duration_s: 240}
+      - {seed: 102, duration_s: 240}
+      - {seed: 103, duration_s: 240}
+      - {seed: 104, duration_s: 240}
+    test:
+      - {seed: 901, duration_s: 180}
+      - {seed: 902, duration_s: 180}
+      - {seed: 903, duration_s: 180}
