@@ -11,6 +11,7 @@ No rclpy here: the launcher only manages processes.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -78,6 +79,7 @@ class Launcher:
                 stdout=log_file,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
+                preexec_fn=_die_with_parent,
             )
         self._log(f"started {child.spec.name} (pid {child.proc.pid}, log {child.log_path})")
 
@@ -134,14 +136,21 @@ class Launcher:
         return codes
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM it if the launcher dies (even by SIGKILL), so no node is orphaned."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def _signal(proc: subprocess.Popen, sig: signal.Signals) -> None:
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.kill(proc.pid, sig)
-    except ProcessLookupError:
-        pass
 
 
-def install_stop_handlers(launcher: Launcher, signals: Sequence[signal.Signals] = (signal.SIGINT, signal.SIGTERM)) -> None:
+def install_stop_handlers(launcher: Launcher, signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM)) -> None:
     """Route SIGINT/SIGTERM to `launcher.request_stop` (the main loop then stops the nodes)."""
     for sig in signals:
         signal.signal(sig, launcher.request_stop)

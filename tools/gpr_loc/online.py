@@ -68,10 +68,17 @@ def run_online(bag: Path, out_dir: Path, *, params: Path | None = None, rate: fl
                 if time.monotonic() > deadline or recorder.poll() is not None or graph.poll() is not None:
                     raise GprLocError(f"online run: the graph or the recorder did not start; see {out_dir}")
                 time.sleep(0.1)
-            replay = subprocess.run(_cli("replay", str(bag), "--rate", str(rate), "--wait-for", *WAIT_FOR,
-                                         "--wait-timeout", "60"), capture_output=True, text=True)
+            replay = subprocess.Popen(_cli("replay", str(bag), "--rate", str(rate), "--wait-for", *WAIT_FOR,
+                                           "--wait-timeout", "60"), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                      text=True)
+            while replay.poll() is None and graph.poll() is None:
+                time.sleep(0.1)
+            if graph.poll() is not None:
+                _stop(replay)
+                raise GprLocError(f"online run: the graph stopped during the replay; see {out_dir / 'launch.log'}")
+            replay_out, replay_err = replay.communicate()
             if replay.returncode != 0:
-                raise GprLocError(f"online run: replay failed: {replay.stderr.strip().splitlines()[-1:]}")
+                raise GprLocError(f"online run: replay failed: {' '.join(replay_err.strip().splitlines()[-1:])}")
             time.sleep(drain_s)
             if graph.poll() is not None:
                 raise GprLocError(f"online run: a node died during the replay; see {log_dir}")
@@ -80,4 +87,4 @@ def run_online(bag: Path, out_dir: Path, *, params: Path | None = None, rate: fl
             graph_rc = _stop(graph)
     if rec_rc != 0 or graph_rc != 0:
         raise GprLocError(f"online run: recorder exited {rec_rc}, graph exited {graph_rc}; see {out_dir}")
-    return OnlineRun(rec_bag, log_dir, replay.stdout, (out_dir / "record.log").read_text())
+    return OnlineRun(rec_bag, log_dir, replay_out, (out_dir / "record.log").read_text())

@@ -14,8 +14,9 @@ parameter is documented in exactly one place.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, Mapping, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 from gpr_common.errors import ConfigError
 

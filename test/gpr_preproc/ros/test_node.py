@@ -15,11 +15,11 @@ pytestmark = pytest.mark.ros
 
 def test_traces_in_give_the_batch_pairs_out_with_stamps_and_indices(probe, start_process, make_sequence):
     from diagnostic_msgs.msg import DiagnosticArray
-    from gpr_msgs.msg import BScanPair, GprTrace
     from std_msgs.msg import Header
 
     from gpr_common.ros.convert import ns_to_stamp, to_int16_field
     from gpr_common.ros.qos import RELIABLE_QOS
+    from gpr_msgs.msg import BScanPair, GprTrace
 
     t_ns, counts = make_sequence(300, seed=3, gaps=(180,))
     expected = make_pairs(t_ns, counts, PreprocConfig())

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -13,8 +14,11 @@ from bag_convert.convert import convert_sequence
 from bag_convert.csv_io import read_sequence
 from bag_convert.errors import DataError, OutputExistsError
 
+
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_a_converted_bag_reads_back_with_every_row_bit_exact_and_stamped_to_the_nanosecond(tmp_path, tiny_sequence, storage):
+def test_a_converted_bag_reads_back_with_every_row_bit_exact_and_stamped_to_the_nanosecond(
+    tmp_path, tiny_sequence, storage
+):
     seq_dir = tiny_sequence
     seq = read_sequence(seq_dir)
     summary = convert_sequence(seq_dir, tmp_path / "out_bag", storage=storage, progress=False)

@@ -25,11 +25,11 @@ def gpr_loc(*args: str) -> list[str]:
 def test_replay_delivers_every_imu_and_trace_message_in_order_with_clock_advancing(
     tmp_path, tiny_sequence, probe, rate
 ):
-    from gpr_msgs.msg import GprTrace
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
 
     from bag_convert.ros.replayer import REPLAY_QOS
+    from gpr_msgs.msg import GprTrace
 
     bag = tmp_path / "bag"
     convert_sequence(tiny_sequence, bag, progress=False)

@@ -63,3 +63,14 @@ def test_launcher_refuses_a_params_file_with_an_unknown_key_before_starting_anyt
     assert str(params) in result.stderr and "imu_samples_per_keyfrme" in result.stderr
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_nodes_do_not_outlive_a_launcher_that_was_killed(tmp_path, probe):
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "gpr_loc.cli", "launch", "--nodes", "gpr_odom", "--log-dir", str(tmp_path)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    assert probe.spin_until(lambda: "gpr_odom" in probe.node.get_node_names(), timeout_s=30)
+    launcher.send_signal(signal.SIGKILL)
+    launcher.wait()
+    assert probe.spin_until(lambda: "gpr_odom" not in probe.node.get_node_names(), timeout_s=15)

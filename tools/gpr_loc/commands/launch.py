@@ -8,7 +8,7 @@ from pathlib import Path
 
 from gpr_common.errors import ConfigError
 from gpr_loc.graph import BY_NAME, GRAPH, default_params_file
-from gpr_loc.launcher import LaunchOptions, Launcher, install_stop_handlers
+from gpr_loc.launcher import Launcher, LaunchOptions, install_stop_handlers
 from gpr_loc.params import load_params_file, render_params_yaml
 
 

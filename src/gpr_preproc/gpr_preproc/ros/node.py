@@ -7,15 +7,15 @@ dropped, counted by reason and reported on /diagnostics; the stream goes on. A s
 
 from __future__ import annotations
 
-from gpr_msgs.msg import BScanPair, GprTrace
 from std_msgs.msg import Header
 
 from gpr_common.ros.convert import from_int16_field, ns_to_stamp, stamp_to_ns, to_float32_field
 from gpr_common.ros.node import GprNode
 from gpr_common.ros.qos import LINK_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
-from gpr_preproc.config import PreprocConfig
+from gpr_msgs.msg import BScanPair, GprTrace
 from gpr_preproc import bscan as core
+from gpr_preproc.config import PreprocConfig
 from gpr_preproc.errors import MalformedTraceError
 from gpr_preproc.stream import StreamingPreprocessor
 
