@@ -70,7 +70,9 @@ def test_nodes_do_not_outlive_a_launcher_that_was_killed(tmp_path, probe):
         [sys.executable, "-m", "gpr_loc.cli", "launch", "--nodes", "gpr_odom", "--log-dir", str(tmp_path)],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
-    assert probe.spin_until(lambda: "gpr_odom" in probe.node.get_node_names(), timeout_s=30)
-    launcher.send_signal(signal.SIGKILL)
-    launcher.wait()
+    try:
+        assert probe.spin_until(lambda: "gpr_odom" in probe.node.get_node_names(), timeout_s=30)
+    finally:
+        launcher.send_signal(signal.SIGKILL)
+        launcher.wait()
     assert probe.spin_until(lambda: "gpr_odom" not in probe.node.get_node_names(), timeout_s=15)
