@@ -40,6 +40,10 @@ test: setup
 demo: setup
 	$(VENV)/bin/gpr-loc demo
 
+# Regenerate the shipped weights (benchmark train split, generated into data/benchmark when missing).
+train: setup
+	$(VENV)/bin/gpr-loc train odom
+
 lint: setup
 	$(VENV)/bin/python -m ruff check src tools test bench
 

@@ -1,25 +1,150 @@
-"""Configuration of GPR odometry (GPR-OdomNet inference and the velocity observation)."""
+"""Configurations of GPR odometry: the node, the network, the training labels and the training run.
+
+- `OdomConfig` (component ``gpr_odom``): the node's ROS parameters.
+- `ModelConfig` (``gpr_odom_model``): the architecture of GPR-OdomNet; stored in the weights manifest.
+- `LabelConfig` (``gpr_odom_labels``): how pair labels are computed from the total station.
+- `TrainConfig` (``gpr_odom_train``): the training run (`gpr-loc train odom`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from gpr_common.config import Config, param
+from gpr_common.errors import ConfigError
+
+#: The CMU-GPR sites, in the order of the network's site index (index len(SITES) = unknown site).
+SITES = ("gates_g", "nsh_b", "nsh_h")
+DIRECTION_SOURCES = ("wheel", "none")
+DEVICES = ("auto", "cpu", "cuda")
 
 
 @dataclass(frozen=True)
 class OdomConfig(Config):
     """What the gpr_odom node needs to turn gated B-scan pairs into forward-velocity observations."""
 
-    component = "gpr_odom"
+    component: ClassVar[str] = "gpr_odom"
 
     weights: str = param("", "GPR-OdomNet weights file (.pt with manifest); empty = the shipped weights")
+    site: str = param(
+        "", "site whose learned wave-speed scale the network applies; empty = unknown site (blind scale)",
+        choices=("", *SITES),
+    )
     gate: bool = param(
-        True, "estimate only pairs HVS-Net marked salient (intermittent fusion); false = every pair (continuous)"
+        True,
+        "estimate only pairs HVS-Net marked salient (intermittent fusion); false = every pair (continuous)",
     )
     match_buffer: int = param(
-        64, "pairs and decisions waiting for their partner, by pair index; older ones are dropped and counted",
+        64,
+        "pairs and decisions waiting for their partner, by pair index; older ones are dropped and counted",
         unit="entries", lo=1, hi=10000,
+    )
+    direction_source: str = param(
+        "wheel", "sign of the speed (a B-scan pair shows distance, not direction): the wheel encoder's "
+        "displacement over the pair interval, or none (publish the unsigned speed)",
+        choices=DIRECTION_SOURCES,
+    )
+    wheel_history_s: float = param(
+        10.0, "wheel speeds kept for the direction look-up", unit="s", lo=1.0, hi=600.0
     )
     num_threads: int = param(1, "torch intra-op threads", unit="threads", lo=1, hi=16)
     frame_id: str = param("base_link", "frame of the published velocity (body frame, REP-105)")
+    unobserved_variance: float = param(
+        1e6, "variance on the twist entries GPR does not observe (lateral, vertical, angular)",
+        unit="(m/s)^2 or (rad/s)^2", lo=1.0, hi=1e12,
+    )
+
+
+@dataclass(frozen=True)
+class ModelConfig(Config):
+    """The architecture of GPR-OdomNet (see `gpr_odom.model.GprOdomNet`)."""
+
+    component: ClassVar[str] = "gpr_odom_model"
+
+    rows: int = param(201, "depth rows R of an input window", unit="rows", lo=8, hi=4096)
+    window_traces: int = param(64, "traces W of an input window", unit="traces", lo=8, hi=1024)
+    depth_pool: int = param(2, "average pooling of the rows before the extractor", unit="rows", lo=1, hi=8)
+    channels: tuple[int, ...] = param(
+        (8, 16, 32, 64), "output channels of the extractor's conv blocks (the first three halve H and W)",
+        unit="channels", lo=1, hi=512,
+    )
+    depth_bins: int = param(
+        4, "depth bins kept when the dissimilarity map is pooled (traces are averaged out)", unit="bins",
+        lo=1, hi=64,
+    )
+    fc_hidden: int = param(
+        64, "width of the hidden layer of the regression head", unit="units", lo=4, hi=4096
+    )
+    dropout: float = param(0.1, "dropout before the regression head's output layer", lo=0.0, hi=0.9)
+    sites: tuple[str, ...] = param(SITES, "sites with a learned scale, in index order (one more = unknown)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if len(self.channels) < 3:
+            raise ConfigError(f"{self.component}.channels: need at least 3 blocks, got {len(self.channels)}")
+        h, w = self.rows // self.depth_pool, self.window_traces
+        if h < 8 or w < 8:
+            raise ConfigError(
+                f"{self.component}: a {self.rows}x{w} window pooled by {self.depth_pool} is too small"
+            )
+
+
+@dataclass(frozen=True)
+class LabelConfig(Config):
+    """The label of a pair: the distance the total-station track travels between the window stamps.
+
+    See `gpr_odom.dataset` for the rule; these are its knobs.
+    """
+
+    component: ClassVar[str] = "gpr_odom_labels"
+
+    smooth_s: float = param(
+        0.2, "sigma of the Gaussian local-linear smoother run over the total-station track", unit="s",
+        lo=0.01, hi=5.0,
+    )
+    arc_step_s: float = param(
+        0.05, "time step of the grid on which the smoothed track's arc length is summed", unit="s",
+        lo=0.001, hi=1.0,
+    )
+    max_gap_s: float = param(
+        1.0, "a pair is unlabelled when the total station has a gap longer than this near its interval",
+        unit="s", lo=0.05, hi=60.0,
+    )
+    still_m: float = param(
+        1e-3, "wheel displacement below which the direction counts as forward (the cart stands)", unit="m",
+        lo=0.0, hi=0.1,
+    )
+
+
+@dataclass(frozen=True)
+class TrainConfig(Config):
+    """One training run of GPR-OdomNet (`gpr-loc train odom`)."""
+
+    component: ClassVar[str] = "gpr_odom_train"
+
+    seed: int = param(0, "seed of initialisation, shuffling, augmentation and dropout", lo=0, hi=2**31 - 1)
+    epochs: int = param(40, "most passes over the training pairs", unit="epochs", lo=1, hi=10000)
+    batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)
+    lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)
+    weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
+    val_fraction: float = param(
+        0.15, "last part of every sequence's pairs held out for validation (early stopping, variance)",
+        lo=0.01, hi=0.5,
+    )
+    patience: int = param(6, "stop after this many epochs without a better validation RMSE", unit="epochs",
+                          lo=1, hi=1000)
+    site_dropout: float = param(
+        0.2, "probability that a training pair is shown with the unknown site (trains the blind scale)",
+        lo=0.0, hi=1.0,
+    )
+    flip_prob: float = param(
+        0.5, "probability of the time-reversal augmentation (windows mirrored and swapped: backward motion)",
+        lo=0.0, hi=1.0,
+    )
+    time_budget_s: float = param(
+        480.0, "training stops after this much wall time (data loading excluded), keeping the best epoch",
+        unit="s", lo=1.0, hi=1e6,
+    )
+    num_threads: int = param(2, "torch intra-op threads on the CPU", unit="threads", lo=1, hi=64)
+    device: str = param("auto", "cuda when available (auto), or forced", choices=DEVICES)

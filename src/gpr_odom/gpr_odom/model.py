@@ -1,0 +1,227 @@
+"""GPR-OdomNet: the distance travelled between the two windows of a B-scan pair.
+
+The two windows of a pair overlap: the current one is the previous one shifted by k traces.
+How much the picture changes over those k traces depends on how far the antenna moved per
+trace relative to the size of the subsurface features (diffraction hyperbolas, whose width in
+traces is their width in metres over the distance per trace). The network compares the two
+windows' feature maps (dissimilarity path) and their high-level features (similarity path).
+
+A trace-indexed B-scan fixes the ratio of speed to wave speed only, so each site gets a learned
+scale (its wave speed as the training data saw it) and an extra "unknown site" scale is
+trained by showing pairs without their site. A B-scan pair shows no direction either (backward
+motion gives the mirrored picture), so the network regresses the unsigned distance; the sign
+comes from elsewhere (`gpr_odom.velocity`).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+from torch import nn
+from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+from gpr_odom.config import ModelConfig
+from gpr_odom.errors import OdomInputError
+
+_EPS = 1e-12
+
+
+class MaxPool2x2(nn.Module):
+    """2x2 max pool (stride 2, odd edges dropped), the same result as ``nn.MaxPool2d(2)``.
+
+    Without gradients it is the max of four strided views, several times faster on CPU for these
+    small maps than torch's kernel; with gradients torch's kernel (its backward is the fast one).
+
+    Shape:
+        in ``(B, C, H, W)`` -> out ``(B, C, H // 2, W // 2)``.
+    """
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if torch.is_grad_enabled() and x.requires_grad:
+            return nn.functional.max_pool2d(x, 2)
+        h, w = x.shape[2] // 2 * 2, x.shape[3] // 2 * 2
+        x = x[:, :, :h, :w]
+        return torch.maximum(
+            torch.maximum(x[:, :, 0::2, 0::2], x[:, :, 1::2, 0::2]),
+            torch.maximum(x[:, :, 0::2, 1::2], x[:, :, 1::2, 1::2]),
+        )
+
+
+class DepthPool(nn.Module):
+    """Mean over groups of p consecutive rows (the last R mod p rows are dropped).
+
+    Shape:
+        in ``(B, C, R, W)`` -> out ``(B, C, R // p, W)``.
+    """
+
+    def __init__(self, p: int) -> None:
+        super().__init__()
+        self.p = p
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        b, c, r, w = x.shape
+        h = r // self.p
+        return x[:, :, : h * self.p].reshape(b, c, h, self.p, w).mean(dim=3)
+
+
+def normalise(x: torch.Tensor) -> torch.Tensor:
+    """Each window ``(B, R, W)`` scaled to unit RMS (an all-zero window stays zero)."""
+    return x * torch.rsqrt(x.square().mean(dim=(-2, -1), keepdim=True) + _EPS)
+
+
+class FeatureExtractor(nn.Module):
+    """Conv blocks shared by both windows: conv (5x5 first, then 3x3), batch norm, ReLU; the
+    first three blocks halve both axes with a max pool.
+
+    Shape:
+        in ``(B, 1, H, W)`` -> out ``(B, C, H // 8, W // 8)`` with C the last of `channels`.
+    """
+
+    def __init__(self, channels: tuple[int, ...]) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        c_in = 1
+        for i, c_out in enumerate(channels):
+            k = 5 if i == 0 else 3
+            layers += [nn.Conv2d(c_in, c_out, k, padding=k // 2, bias=False), nn.BatchNorm2d(c_out)]
+            layers.append(nn.ReLU())
+            if i < 3:
+                layers.append(MaxPool2x2())
+            c_in = c_out
+        self.body = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.body(x)
+
+
+class DifferenceAttention(nn.Module):
+    """Attention on the dissimilarity map ``D = |f1 - f2|``: channel (squeeze-excite) times spatial.
+
+    Shape:
+        in ``(B, C, H, W)`` -> out ``(B, C, H, W)`` (D re-weighted, values >= 0).
+    """
+
+    def __init__(self, channels: int, *, reduction: int = 4) -> None:
+        super().__init__()
+        hidden = max(1, channels // reduction)
+        self.channel = nn.Sequential(
+            nn.Linear(channels, hidden), nn.ReLU(), nn.Linear(hidden, channels), nn.Sigmoid()
+        )
+        self.spatial = nn.Sequential(nn.Conv2d(channels, 1, 1), nn.Sigmoid())
+
+    def forward(self, d: torch.Tensor) -> torch.Tensor:
+        a_c = self.channel(d.mean(dim=(2, 3)))[:, :, None, None]
+        return d * a_c * self.spatial(d)
+
+
+class GprOdomNet(nn.Module):
+    """Shared extractor -> dissimilarity path (|f1 - f2| with attention) and similarity path
+    (cosine similarity of the two windows' high-level features) -> pooled, concatenated ->
+    fully connected regression of the distance travelled between the window stamps.
+
+    Shape:
+        prev, curr: ``(B, R, W)`` float32 windows, rows depth, columns traces (oldest first),
+        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (each window is
+        normalised to unit RMS on entry).
+        site: ``(B,)`` int64 in ``[0, len(cfg.sites)]``; ``len(cfg.sites)`` (or ``None``) is the
+        unknown site.
+        output: ``(B,)`` float32 distance in metres (unsigned; may dip below 0 for a standing cart).
+
+    Internals for the defaults (R 201, W 64, depth_pool 2, channels 8-16-32-64): pooled windows
+    (B, 1, 100, 64) -> features (B, 64, 12, 8); dissimilarity pooled over traces into 4 depth
+    bins (B, 256); similarity: cosine per channel over the 12 x 8 map (B, 64); head 320 -> 64 -> 1.
+    Parameters: 47,438 learned (see `parameter_count`), ~13.5 M multiply-adds per pair.
+    """
+
+    def __init__(self, cfg: ModelConfig | None = None) -> None:
+        super().__init__()
+        self.cfg = cfg if cfg is not None else ModelConfig()
+        c = self.cfg.channels[-1]
+        self.pool = DepthPool(self.cfg.depth_pool)
+        self.extractor = FeatureExtractor(self.cfg.channels)
+        self.attention = DifferenceAttention(c)
+        self.depth_bins = nn.AdaptiveAvgPool1d(self.cfg.depth_bins)
+        self.head = nn.Sequential(
+            nn.Linear(c * self.cfg.depth_bins + c, self.cfg.fc_hidden),
+            nn.ReLU(),
+            nn.Dropout(self.cfg.dropout),
+            nn.Linear(self.cfg.fc_hidden, 1),
+        )
+        self.site_log_scale = nn.Parameter(torch.zeros(len(self.cfg.sites) + 1))
+        # Label statistics (set from the training labels): the head regresses standardised distance.
+        self.register_buffer("label_mean_m", torch.tensor(0.2))
+        self.register_buffer("label_std_m", torch.tensor(0.1))
+
+    @property
+    def unknown_site(self) -> int:
+        """The site index of the blind scale."""
+        return len(self.cfg.sites)
+
+    def site_index(self, site: str | None) -> int:
+        """Index of a site name; None or "" is the unknown site; OdomInputError for another name."""
+        if not site:
+            return self.unknown_site
+        if site not in self.cfg.sites:
+            known = ", ".join(self.cfg.sites)
+            raise OdomInputError(f"site {site!r} is not one the model knows ({known}, or empty)")
+        return self.cfg.sites.index(site)
+
+    def check_input(self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None) -> None:
+        """OdomInputError unless prev and curr are (B, R, W) float tensors of the model's R and W."""
+        want = (self.cfg.rows, self.cfg.window_traces)
+        for name, x in (("prev", prev), ("curr", curr)):
+            if not isinstance(x, torch.Tensor) or not x.is_floating_point():
+                raise OdomInputError(f"GprOdomNet: {name} must be a float tensor, got {type(x).__name__}")
+            if x.ndim != 3 or tuple(x.shape[1:]) != want:
+                raise OdomInputError(
+                    f"GprOdomNet: {name} must have shape (B, {want[0]}, {want[1]}), got {tuple(x.shape)}"
+                )
+        if prev.shape[0] != curr.shape[0]:
+            raise OdomInputError(f"GprOdomNet: prev has {prev.shape[0]} windows, curr {curr.shape[0]}")
+        if site is not None and (site.ndim != 1 or site.shape[0] != prev.shape[0]):
+            raise OdomInputError(
+                f"GprOdomNet: site must have shape ({prev.shape[0]},), got {tuple(site.shape)}"
+            )
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """High-level feature map of windows ``(B, R, W)`` -> ``(B, C, H', W')``."""
+        return self.extractor(self.pool(normalise(x)[:, None]))
+
+    def forward(
+        self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        self.check_input(prev, curr, site)
+        b = prev.shape[0]
+        f = self.features(torch.cat([prev, curr], dim=0))
+        f1, f2 = f[:b], f[b:]
+        d = self.attention((f1 - f2).abs())
+        dissimilar = self.depth_bins(d.mean(dim=3)).flatten(1)  # (B, C * bins)
+        similar = nn.functional.cosine_similarity(f1.flatten(2), f2.flatten(2), dim=2, eps=1e-6)  # (B, C)
+        y = self.head(torch.cat([dissimilar, similar], dim=1))[:, 0]
+        if site is None:
+            site = torch.full((b,), self.unknown_site, dtype=torch.long, device=prev.device)
+        scale = torch.exp(self.site_log_scale[site])
+        return (self.label_mean_m + self.label_std_m * y) * scale
+
+    def fused(self) -> GprOdomNet:
+        """An eval-mode copy with each conv + batch norm folded into one conv (same outputs, faster)."""
+        out = copy.deepcopy(self).eval()
+        layers, folded = list(out.extractor.body), []
+        for layer in layers:
+            if isinstance(layer, nn.BatchNorm2d) and folded and isinstance(folded[-1], nn.Conv2d):
+                folded[-1] = fuse_conv_bn_eval(folded[-1], layer)
+            else:
+                folded.append(layer)
+        out.extractor.body = nn.Sequential(*folded)
+        return out
+
+    def set_label_stats(self, mean_m: float, std_m: float) -> None:
+        """Set the distance the head's output 0 and 1 stand for (mean and spread of the labels)."""
+        self.label_mean_m.fill_(float(mean_m))
+        self.label_std_m.fill_(max(float(std_m), 1e-4))
+
+
+def parameter_count(model: nn.Module) -> int:
+    """Number of learned parameters."""
+    return sum(p.numel() for p in model.parameters() if p.requires_grad)

@@ -1,0 +1,121 @@
+"""Pair labels from the total station (sign from the wheel), and the pairs of a sequence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gpr_odom.config import LabelConfig
+from gpr_odom.dataset import (
+    find_sequence_folders,
+    label_intervals,
+    normalise_window,
+    pairs_from_sequence,
+    smooth_track,
+    track_distance_m,
+    ts_covers,
+    wheel_displacement_m,
+)
+from gpr_odom.errors import DatasetError
+
+T0 = 1_700_000_000 * 10**9
+S = 10**9
+
+
+def test_the_smoother_reproduces_a_track_at_constant_velocity_between_and_at_its_samples():
+    t = T0 + np.arange(0, 20 * S, S // 5)
+    pos = np.stack([0.4 * (t - T0) * 1e-9, -0.1 * (t - T0) * 1e-9 + 2.0], axis=1)
+    q = T0 + np.array([3 * S + 123_456_789, 7 * S, 11 * S + 10**8])
+    got = smooth_track(t, pos, q, sigma_s=0.2)
+    want = np.stack([0.4 * (q - T0) * 1e-9, -0.1 * (q - T0) * 1e-9 + 2.0], axis=1)
+    np.testing.assert_allclose(got, want, atol=1e-9)
+
+
+def test_the_track_distance_is_the_arc_length_of_a_circle_not_its_chord():
+    radius, omega = 2.0, 0.25  # rad/s: 0.5 m/s along the circle
+    t = T0 + np.arange(0, 30 * S, S // 5)
+    ang = omega * (t - T0) * 1e-9
+    pos = np.stack([radius * np.cos(ang), radius * np.sin(ang), np.zeros_like(ang)], axis=1)
+    t0, t1 = np.array([T0 + 5 * S]), np.array([T0 + 9 * S])
+    arc = track_distance_m(t, pos, t0, t1, LabelConfig())
+    np.testing.assert_allclose(arc, [0.5 * 4.0], rtol=2e-3)
+    chord = 2 * radius * np.sin(omega * 4.0 / 2)
+    assert abs(arc[0] - chord) > 0.03
+
+
+def test_labels_of_a_forward_then_backward_run_are_signed_by_the_wheel_and_ignore_its_scale(make_run):
+    seq, x_of_t = make_run(duration_s=20.0, speed_mps=0.5, reverse_at_s=10.0, wheel_scale=1.04,
+                           ts_sigma_m=0.002)
+    t0 = T0 + np.arange(1, 17) * S
+    t1 = t0 + 400_000_000
+    labels = label_intervals(seq, t0, t1, LabelConfig())
+    true = x_of_t(t1) - x_of_t(t0)
+    away_from_turn = np.abs((t0 - T0) * 1e-9 - 9.8) > 0.7
+    assert labels.valid.all()
+    np.testing.assert_allclose(labels.dist_m[away_from_turn], true[away_from_turn], atol=0.004)
+    assert (np.sign(labels.dist_m[away_from_turn]) == np.sign(true[away_from_turn])).all()
+    np.testing.assert_allclose(labels.wheel_m, 1.04 * true, atol=1e-9)
+
+
+def test_pairs_near_a_total_station_gap_or_outside_its_span_are_unlabelled(make_run):
+    seq, _ = make_run(duration_s=20.0, ts_gap_s=(8.0, 10.0))
+    t0 = T0 + np.array([2 * S, 7 * S + 5 * 10**8, 9 * S, 12 * S, 19 * S + 9 * 10**8, -S])
+    labels = label_intervals(seq, t0, t0 + 400_000_000, LabelConfig())
+    np.testing.assert_array_equal(labels.valid, [True, False, False, True, False, False])
+    assert np.isnan(labels.dist_m[~labels.valid]).all() and np.isfinite(labels.dist_m[labels.valid]).all()
+
+
+def test_coverage_needs_two_sigma_of_margin_on_both_sides():
+    t = T0 + np.arange(0, 10 * S, S // 5)
+    cfg = LabelConfig(smooth_s=0.5)
+    got = ts_covers(t, np.array([T0 + S // 2, T0 + S + 1]), np.array([T0 + 2 * S, T0 + 2 * S]), cfg)
+    np.testing.assert_array_equal(got, [False, True])
+
+
+def test_the_wheel_displacement_interpolates_and_is_nan_outside_the_log():
+    t = T0 + np.arange(5) * S
+    d = np.array([0.0, 1.0, 1.5, 1.0, 0.0])
+    t0 = np.array([T0 + S // 2, T0 + 2 * S, T0 - 1])
+    got = wheel_displacement_m(t, d, t0, np.array([T0 + 2 * S, T0 + 4 * S, T0 + S]))
+    np.testing.assert_allclose(got[:2], [1.0, -1.5])
+    assert np.isnan(got[2])
+
+
+def test_a_sequence_gives_make_pairs_windows_normalised_and_shared_between_neighbours(make_run):
+    from gpr_preproc.bscan import make_pairs
+    from gpr_preproc.config import PreprocConfig
+
+    seq, x_of_t = make_run(duration_s=12.0)
+    sp = pairs_from_sequence(seq)
+    expected = make_pairs(seq.gpr.t_ns, seq.gpr.counts, PreprocConfig.for_site("nsh_h"))
+    assert len(sp) == len(expected) > 10
+    assert sp.windows.dtype == np.float16 and sp.windows.shape[0] == len(sp) + 1
+    np.testing.assert_array_equal(sp.curr_idx[:-1], sp.prev_idx[1:])
+    for i in (0, len(sp) // 2, len(sp) - 1):
+        prev, curr = sp.pair(i)
+        np.testing.assert_allclose(prev, normalise_window(expected[i].prev), atol=2e-2)
+        np.testing.assert_allclose(curr, normalise_window(expected[i].curr), atol=2e-2)
+    assert sp.t_prev_ns.tolist() == [p.t_prev_ns for p in expected]
+    ok = sp.labels.valid
+    assert ok.mean() > 0.8
+    true = x_of_t(sp.t_curr_ns[ok]) - x_of_t(sp.t_prev_ns[ok])
+    np.testing.assert_allclose(sp.labels.dist_m[ok], true, atol=2e-3)
+
+
+def test_normalised_windows_have_unit_rms_and_a_zero_window_stays_zero():
+    x = np.random.default_rng(0).normal(0, 300.0, (3, 20, 8))
+    x[1] = 0.0
+    y = normalise_window(x)
+    np.testing.assert_allclose(np.sqrt(np.mean(y[[0, 2]] ** 2, axis=(1, 2))), [1.0, 1.0], rtol=1e-5)
+    assert not y[1].any()
+
+
+def test_sequence_folders_are_found_directly_or_inside_a_parent(tmp_path):
+    a = tmp_path / "1-2-nsh_b-cmu-gpr"
+    b = tmp_path / "3-4-gates_g-cmu-gpr"
+    a.mkdir()
+    b.mkdir()
+    assert find_sequence_folders([tmp_path]) == [a, b]
+    assert find_sequence_folders([b]) == [b]
+    with pytest.raises(DatasetError, match="holds none"):
+        find_sequence_folders([tmp_path / "nothing"])

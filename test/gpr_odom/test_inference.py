@@ -1,0 +1,51 @@
+"""OdomEstimator: arrays in, distance and variance out, the same one by one and in batches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gpr_odom.errors import OdomInputError, WeightsError
+from gpr_odom.inference import OdomEstimator
+
+
+@pytest.fixture
+def pairs():
+    rng = np.random.default_rng(0)
+    return rng.normal(0, 500.0, (5, 201, 64)), rng.normal(0, 500.0, (5, 201, 64))
+
+
+def test_one_by_one_and_batched_estimates_agree_and_carry_the_sites_variance(tiny_weights, pairs):
+    est = OdomEstimator.from_file(tiny_weights, site="nsh_b")
+    prev, curr = pairs
+    dist, var = est.estimate_batch(prev, curr, batch_size=2)
+    assert dist.shape == var.shape == (5,) and (dist >= 0).all()
+    for i in range(5):
+        one = est.estimate(prev[i], curr[i])
+        assert one.dist_m == pytest.approx(dist[i], rel=1e-5, abs=1e-7)
+        assert one.variance_m2 == pytest.approx(1e-4 + (0.02 * one.dist_m) ** 2)
+    assert est.model_id.startswith("odom:") and len(est.model_id) == 13
+
+
+def test_a_site_without_its_own_variance_uses_the_unknown_sites(tiny_weights, pairs):
+    est = OdomEstimator.from_file(tiny_weights, site="gates_g")
+    one = est.estimate(pairs[0][0], pairs[1][0])
+    assert one.variance_m2 == pytest.approx(4e-4 + (0.05 * one.dist_m) ** 2)
+
+
+def test_wrong_shapes_and_non_finite_windows_are_refused(tiny_weights):
+    est = OdomEstimator.from_file(tiny_weights)
+    good = np.zeros((201, 64))
+    with pytest.raises(OdomInputError, match=r"prev: expected shape \(201, 64\), got \(200, 64\)"):
+        est.estimate(np.zeros((200, 64)), good)
+    bad = good.copy()
+    bad[3, 3] = np.nan
+    with pytest.raises(OdomInputError, match="curr: holds non-finite"):
+        est.estimate(good, bad)
+    with pytest.raises(OdomInputError, match=r"expected shape \(N, 201, 64\)"):
+        est.estimate_batch(good, good)
+
+
+def test_an_unknown_site_is_a_weights_error_naming_the_file(tiny_weights):
+    with pytest.raises(WeightsError, match=f"{tiny_weights}: site 'moon'"):
+        OdomEstimator.from_file(tiny_weights, site="moon")

@@ -1,0 +1,133 @@
+"""GPR-OdomNet: smoke, shape checks, output shape, gradients, a tiny overfit, and its building blocks."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from gpr_odom.config import ModelConfig
+from gpr_odom.errors import OdomInputError
+from gpr_odom.model import GprOdomNet, MaxPool2x2, parameter_count
+
+
+def windows(cfg: ModelConfig, batch: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    shape = (batch, cfg.rows, cfg.window_traces)
+    return torch.randn(shape, generator=g), torch.randn(shape, generator=g)
+
+
+def test_the_default_model_maps_a_batch_of_pairs_to_one_finite_distance_each():
+    model = GprOdomNet().eval()
+    prev, curr = windows(model.cfg, 3)
+    with torch.no_grad():
+        out = model(prev, curr, torch.tensor([0, 1, 3]))
+    assert out.shape == (3,) and out.dtype == torch.float32 and torch.isfinite(out).all()
+
+
+def test_the_docstring_parameter_count_is_the_real_one():
+    model = GprOdomNet()
+    assert parameter_count(model) == 47_438
+    assert "47,438" in GprOdomNet.__doc__
+
+
+@pytest.mark.parametrize(
+    ("prev_shape", "curr_shape", "message"),
+    [
+        ((2, 200, 64), (2, 200, 64), "must have shape (B, 201, 64)"),
+        ((2, 201, 63), (2, 201, 63), "must have shape (B, 201, 64)"),
+        ((201, 64), (201, 64), "must have shape (B, 201, 64)"),
+        ((2, 201, 64), (3, 201, 64), "prev has 2 windows, curr 3"),
+    ],
+)
+def test_a_wrong_input_shape_raises_naming_the_expected_shape(prev_shape, curr_shape, message):
+    model = GprOdomNet()
+    with pytest.raises(OdomInputError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        model(torch.zeros(prev_shape), torch.zeros(curr_shape))
+
+
+def test_integer_windows_and_a_site_vector_of_the_wrong_length_are_refused():
+    model = GprOdomNet()
+    with pytest.raises(OdomInputError, match="float tensor"):
+        model(torch.zeros(1, 201, 64, dtype=torch.int64), torch.zeros(1, 201, 64))
+    with pytest.raises(OdomInputError, match=r"site must have shape \(2,\)"):
+        model(torch.zeros(2, 201, 64), torch.zeros(2, 201, 64), torch.zeros(3, dtype=torch.long))
+
+
+def test_the_output_does_not_depend_on_the_amplitude_scale_of_either_window(small_cfg):
+    model = GprOdomNet(small_cfg).eval()
+    prev, curr = windows(small_cfg, 4)
+    with torch.no_grad():
+        a = model(prev, curr)
+        b = model(1000.0 * prev, 0.01 * curr)
+    torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
+
+
+def test_each_site_scale_multiplies_the_output_of_its_own_pairs_only(small_cfg):
+    model = GprOdomNet(small_cfg).eval()
+    prev, curr = windows(small_cfg, 2)
+    site = torch.tensor([0, 1])
+    with torch.no_grad():
+        before = model(prev, curr, site)
+        model.site_log_scale[0] = torch.log(torch.tensor(1.5))
+        after = model(prev, curr, site)
+    torch.testing.assert_close(after, before * torch.tensor([1.5, 1.0]))
+
+
+def test_gradients_reach_every_parameter(small_cfg):
+    model = GprOdomNet(small_cfg).train()
+    prev, curr = windows(small_cfg, 4)
+    site = torch.tensor([0, 1, 2, 3])
+    model(prev, curr, site).square().sum().backward()
+    for name, p in model.named_parameters():
+        assert p.grad is not None and torch.isfinite(p.grad).all(), name
+        assert p.grad.abs().sum() > 0, name
+
+
+def test_a_few_pairs_are_overfitted_to_millimetres_in_a_few_hundred_steps(small_cfg):
+    torch.manual_seed(0)
+    model = GprOdomNet(small_cfg)
+    prev, curr = windows(small_cfg, 6, seed=1)
+    target = torch.tensor([0.05, 0.12, 0.2, 0.26, 0.33, 0.4])
+    site = torch.zeros(6, dtype=torch.long)
+    model.set_label_stats(float(target.mean()), float(target.std()))
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    first = None
+    for _ in range(300):
+        loss = torch.sqrt(torch.mean((model(prev, curr, site) - target) ** 2))
+        first = float(loss.detach()) if first is None else first
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    model.eval()
+    with torch.no_grad():
+        rmse = float(torch.sqrt(torch.mean((model(prev, curr, site) - target) ** 2)))
+    assert first > 0.05 and rmse < 0.005, (first, rmse)
+
+
+@pytest.mark.parametrize("shape", [(2, 3, 8, 6), (1, 4, 13, 9)])
+def test_the_fast_max_pool_equals_torchs_with_and_without_gradients(shape):
+    x = torch.randn(shape)
+    with torch.no_grad():
+        torch.testing.assert_close(MaxPool2x2()(x), torch.nn.functional.max_pool2d(x, 2))
+    torch.testing.assert_close(MaxPool2x2()(x.requires_grad_()), torch.nn.functional.max_pool2d(x, 2))
+
+
+def test_an_unknown_site_name_is_refused_and_empty_means_the_blind_scale():
+    model = GprOdomNet()
+    assert model.site_index("nsh_b") == 1
+    assert model.site_index("") == model.site_index(None) == 3
+    with pytest.raises(OdomInputError, match="'mars' is not one the model knows"):
+        model.site_index("mars")
+
+
+def test_the_fused_copy_gives_the_same_distances_without_batch_norm_layers(small_cfg):
+    model = GprOdomNet(small_cfg)
+    model.train()
+    prev, curr = windows(small_cfg, 8)
+    model(prev, curr)  # moves the batch-norm statistics away from their initial values
+    model.eval()
+    fused = model.fused()
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in fused.modules())
+    with torch.no_grad():
+        torch.testing.assert_close(fused(prev, curr), model(prev, curr), rtol=1e-4, atol=1e-6)
+    assert model.training is False and any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())

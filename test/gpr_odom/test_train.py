@@ -1,0 +1,86 @@
+"""The training split, a short training run, and `gpr-loc train odom` end to end."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gpr_odom.config import SITES, TrainConfig
+from gpr_odom.dataset import pairs_from_sequence
+from gpr_odom.errors import DatasetError
+from gpr_odom.train import assemble, train_odomnet
+
+
+@pytest.fixture
+def two_runs(make_run):
+    a, _ = make_run(duration_s=16.0, speed_mps=0.4, seed=1, site="nsh_h")
+    b, _ = make_run(duration_s=16.0, speed_mps=0.7, seed=2, site="gates_g")
+    return [pairs_from_sequence(a), pairs_from_sequence(b)]
+
+
+def test_the_last_part_of_each_sequence_is_validation_with_a_guard_of_one_window_before_it(two_runs):
+    ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8)
+    for n, sp in enumerate(two_runs):
+        mine = ts.sequence == n
+        n_val = int(round(0.25 * len(sp)))
+        valid = sp.labels.valid
+        assert ts.is_val[mine].sum() == valid[len(sp) - n_val :].sum()
+        assert (~ts.is_val[mine]).sum() == valid[: len(sp) - n_val - 8].sum()
+        assert (ts.site[mine] == SITES.index(sp.site)).all()
+    np.testing.assert_allclose(ts.target_m, np.abs(ts.label_m))
+    assert ts.windows.shape[0] == sum(sp.windows.shape[0] for sp in two_runs)
+    assert ts.names == tuple(sp.name for sp in two_runs)
+
+
+def test_a_sequence_of_a_site_the_model_does_not_know_is_refused(two_runs):
+    with pytest.raises(DatasetError, match="is not one of the model's sites"):
+        assemble(two_runs, sites=("nsh_b",), val_fraction=0.2, window_traces=64, pair_step_traces=8)
+
+
+@pytest.mark.slow
+def test_a_short_run_logs_every_epoch_keeps_the_best_and_fits_the_variance_per_site(two_runs, tmp_path):
+    ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8)
+    log = tmp_path / "log.jsonl"
+    result = train_odomnet(ts, train_cfg=TrainConfig(epochs=2, batch_size=16, patience=5), progress=False,
+                           log_path=log)
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    assert [r["epoch"] for r in rows] == [1, 2] == [h["epoch"] for h in result.history]
+    best = min(rows, key=lambda r: r["val_rmse_m"])
+    assert result.metrics["best_epoch"] == best["epoch"]
+    assert result.metrics["val_rmse_m"] == pytest.approx(best["val_rmse_m"], rel=1e-5)
+    assert set(result.variance_model) == {"", "nsh_h", "gates_g"}
+    assert not result.model.training
+
+
+@pytest.mark.slow
+def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log(make_run, tmp_path):
+    from bag_convert.csv_io import write_sequence
+    from gpr_odom.inference import OdomEstimator
+
+    for seed, site in ((1, "nsh_b"), (2, "nsh_h")):
+        seq, _ = make_run(duration_s=14.0, seed=seed, site=site)
+        write_sequence(seq, tmp_path / "data")
+    out = tmp_path / "w" / "odom.pt"
+    result = subprocess.run(
+        [sys.executable, "-m", "gpr_loc.cli", "train", "odom", "--data", str(tmp_path / "data"),
+         "--out", str(out), "--epochs", "1", "--no-progress"], capture_output=True, text=True, timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    assert f"wrote {out}" in result.stdout
+    manifest = json.loads(out.with_suffix(".json").read_text())
+    assert manifest["data"]["source"] == "folders" and len(manifest["data"]["sequences"]) == 2
+    assert manifest["train_config"]["epochs"] == 1 and manifest["metrics"]["epochs_run"] == 1
+    assert len(out.with_suffix(".log.jsonl").read_text().splitlines()) == 1
+    est = OdomEstimator.from_file(out, site="nsh_b")
+    assert np.isfinite(est.estimate(np.ones((201, 64)), np.ones((201, 64))).dist_m)
+
+
+def test_gpr_loc_train_with_an_unknown_site_is_one_line_and_exit_2(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "gpr_loc.cli", "train", "odom", "--sites", "mars",
+                             "--out", str(tmp_path / "x.pt")], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "--sites: unknown mars" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
