@@ -101,20 +101,36 @@ gpr_odom:
   ros__parameters:
     # GPR-OdomNet weights file (.pt with manifest); empty = the shipped weights; default 
     weights: ''
+    # site whose learned wave-speed scale the network applies; empty = unknown site (blind scale); one of |gates_g|nsh_b|nsh_h; default 
+    site: ''
     # estimate only pairs HVS-Net marked salient (intermittent fusion); false = every pair (continuous); default true
     gate: true
     # pairs and decisions waiting for their partner, by pair index; older ones are dropped and counted [entries]; range 1..10000; default 64
     match_buffer: 64
+    # sign of the speed (a B-scan pair shows distance, not direction): the wheel encoder's displacement over the pair interval, or none (publish the unsigned speed); one of wheel|none; default wheel
+    direction_source: wheel
+    # wheel speeds kept for the direction look-up [s]; range 1.0..600.0; default 10.0
+    wheel_history_s: 10.0
     # torch intra-op threads [threads]; range 1..16; default 1
     num_threads: 1
     # frame of the published velocity (body frame, REP-105); default base_link
     frame_id: base_link
+    # variance on the twist entries GPR does not observe (lateral, vertical, angular) [(m/s)^2 or (rad/s)^2]; range 1.0..1000000000000.0; default 1000000.0
+    unobserved_variance: 1000000.0
 
 # gpr_fusion: iSAM2 fusion of IMU, wheel encoder and GPR velocity -> /odometry
 gpr_fusion:
   ros__parameters:
     # fuse GPR forward-speed observations (false: IMU + wheel encoder only); default true
     use_gpr: true
+    # frame of the published pose (header.frame_id of /odometry and TF); default odom
+    odom_frame: odom
+    # body frame (child_frame_id of /odometry and TF); default base_link
+    base_frame: base_link
+    # broadcast the odom -> base_link transform on /tf after each update; default true
+    publish_tf: true
+    # also publish the IMU-rate prediction between updates on /odometry/imu_rate; default false
+    publish_imu_rate: false
     # magnitude of gravity in the odom frame [m/s^2]; range 9.7..9.9; default 9.80665
     gravity_mps2: 9.80665
     # gyroscope white-noise density [rad/s/sqrt(Hz)]; range 1e-06..1.0; default 0.00228
@@ -141,14 +157,24 @@ gpr_fusion:
     keyframe_timer_interval_s: 0.25
     # a keyframe interval longer than this resets the graph (must stay below the lag) [s]; range 0.01..60.0; default 2.0
     max_keyframe_gap_s: 2.0
-    # fixed-lag smoother window; older keyframes are marginalised [s]; range 0.1..600.0; default 5.0
-    smoother_lag_s: 5.0
-    # smoother timestamps are floored to blocks of this length, so keyframes leave the window a block at a time (per-keyframe marginalisation makes gtsam's fixed-lag smoother re-eliminate a growing part of the tree, then all of it) [s]; range 0.001..60.0; default 0.5
+    # fixed-lag smoother window: older keyframes are marginalised; keep it above twice the GPR latency (see graph.py) [s]; range 0.1..600.0; default 8.0
+    smoother_lag_s: 8.0
+    # smoother stamps are floored to blocks of this length, so keyframes leave the window a block at a time (see graph.py) [s]; range 0.001..60.0; default 0.5
     marginalize_block_s: 0.5
     # iSAM2 linear factorization; one of QR|CHOLESKY; default QR
     factorization: QR
-    # iSAM2 relinearization threshold on the tangent delta; range 0.0..10.0; default 0.1
-    relinearize_threshold: 0.1
+    # let iSAM2 relinearize (off: every factor keeps its first linearization point, see graph.py); default false
+    relinearize: false
+    # iSAM2 relinearizes a pose whose rotation delta exceeds this [rad]; range 0.0..10.0; default 0.1
+    relinearize_rotation_rad: 0.1
+    # iSAM2 relinearizes a pose whose translation delta exceeds this [m]; range 0.0..1000.0; default 10.0
+    relinearize_translation_m: 10.0
+    # iSAM2 relinearizes a velocity whose delta exceeds this [m/s]; range 0.0..100.0; default 1.0
+    relinearize_velocity_mps: 1.0
+    # iSAM2 relinearizes a bias whose delta exceeds this (rad/s and m/s^2); range 0.0..100.0; default 0.1
+    relinearize_bias: 0.1
+    # iSAM2 Gauss-Newton wildfire threshold: deltas below it stop the back-substitution; range 0.0..1.0; default 0.001
+    wildfire_threshold: 0.001
     # iSAM2 checks for relinearization every this many updates; range 1..100; default 1
     relinearize_skip: 1
     # compute pose/twist marginal covariances after every update; default true
@@ -177,8 +203,8 @@ gpr_fusion:
     gpr_max_window_s: 30.0
     # GPR observations waiting for their keyframe; more are dropped; range 1..100000; default 200
     gpr_max_pending: 200
-    # IMU samples averaged for gravity alignment [samples]; range 1..100000; default 100
-    init_imu_samples: 100
+    # IMU samples averaged for gravity alignment (and the gyro bias) [samples]; range 1..100000; default 200
+    init_imu_samples: 200
     # per-axis accel std below which the start-up window counts as static [m/s^2]; range 0.0..10.0; default 0.4
     init_static_accel_std_mps2: 0.4
     # per-axis gyro std below which the start-up window counts as static [rad/s]; range 0.0..10.0; default 0.1

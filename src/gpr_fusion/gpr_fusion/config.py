@@ -1,0 +1,185 @@
+"""The fusion configuration: one frozen dataclass, every field documented with unit and range.
+
+Noise defaults are the Xsens MTi-30 figures of DESIGN.md §3 (continuous-time densities).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from gpr_common.config import Config, param
+from gpr_common.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class FusionConfig(Config):
+    """Parameters of `FusionEstimator` (and of the fusion node, which declares them)."""
+
+    component: ClassVar[str] = "gpr_fusion"
+
+    use_gpr: bool = param(True, "fuse GPR forward-speed observations (false: IMU + wheel encoder only)")
+
+    # Outputs of the node (REP-105 frames).
+    odom_frame: str = param("odom", "frame of the published pose (header.frame_id of /odometry and TF)")
+    base_frame: str = param("base_link", "body frame (child_frame_id of /odometry and TF)")
+    publish_tf: bool = param(True, "broadcast the odom -> base_link transform on /tf after each update")
+    publish_imu_rate: bool = param(
+        False, "also publish the IMU-rate prediction between updates on /odometry/imu_rate"
+    )
+
+    # IMU model (Xsens MTi-30).
+    gravity_mps2: float = param(
+        9.80665, "magnitude of gravity in the odom frame", unit="m/s^2", lo=9.7, hi=9.9
+    )
+    imu_gyro_noise_density: float = param(
+        2.28e-3, "gyroscope white-noise density", unit="rad/s/sqrt(Hz)", lo=1e-6, hi=1.0
+    )
+    imu_accel_noise_density: float = param(
+        8.27e-3, "accelerometer white-noise density", unit="m/s^2/sqrt(Hz)", lo=1e-6, hi=10.0
+    )
+    imu_gyro_bias_random_walk: float = param(
+        5.02e-5, "gyroscope bias random walk", unit="rad/s^2/sqrt(Hz)", lo=1e-9, hi=1.0
+    )
+    imu_accel_bias_random_walk: float = param(
+        1.33e-4, "accelerometer bias random walk", unit="m/s^3/sqrt(Hz)", lo=1e-9, hi=10.0
+    )
+    imu_integration_sigma: float = param(
+        1e-4, "preintegration position integration noise", unit="m/sqrt(Hz)", lo=1e-9, hi=1.0
+    )
+    imu_max_hold_s: float = param(
+        0.05, "longest span one IMU sample is held for; beyond it the interval is an IMU gap", unit="s",
+        lo=0.001, hi=1.0,
+    )
+    imu_gap_noise_scale: float = param(
+        30.0, "factor on the IMU noise densities for an interval with an IMU gap", lo=1.0, hi=1e4
+    )
+    imu_max_accel_mps2: float = param(160.0, "accelerometer readings above this are rejected", unit="m/s^2",
+                                      lo=1.0, hi=1e4)
+    imu_max_gyro_radps: float = param(35.0, "gyroscope readings above this are rejected", unit="rad/s",
+                                      lo=0.1, hi=1e3)
+
+    # Trigger.
+    keyframe_imu_samples: int = param(20, "IMU samples since the last keyframe that trigger a new one (N)",
+                                      unit="samples", lo=1, hi=10000)
+    keyframe_timer_interval_s: float = param(
+        0.25, "time since the last keyframe (ROS clock) that triggers a new one", unit="s", lo=0.005, hi=5.0
+    )
+    max_keyframe_gap_s: float = param(
+        2.0, "a keyframe interval longer than this resets the graph (must stay below the lag)", unit="s",
+        lo=0.01, hi=60.0,
+    )
+
+    # Smoother.
+    smoother_lag_s: float = param(
+        8.0, "fixed-lag smoother window: older keyframes are marginalised; keep it above twice the GPR "
+        "latency (see graph.py)", unit="s", lo=0.1, hi=600.0,
+    )
+    marginalize_block_s: float = param(
+        0.5, "smoother stamps are floored to blocks of this length, so keyframes leave the window a "
+        "block at a time (see graph.py)", unit="s", lo=0.001, hi=60.0,
+    )
+    factorization: str = param("QR", "iSAM2 linear factorization", choices=("QR", "CHOLESKY"))
+    relinearize: bool = param(
+        False, "let iSAM2 relinearize (off: every factor keeps its first linearization point, see graph.py)"
+    )
+    # Used when relinearize is on. Given the rotations, the IMU and body-velocity factors are linear
+    # in position, velocity and bias (gtsam's first-order bias correction).
+    relinearize_rotation_rad: float = param(
+        0.1, "iSAM2 relinearizes a pose whose rotation delta exceeds this", unit="rad", lo=0.0, hi=10.0
+    )
+    relinearize_translation_m: float = param(
+        10.0, "iSAM2 relinearizes a pose whose translation delta exceeds this", unit="m", lo=0.0, hi=1000.0
+    )
+    relinearize_velocity_mps: float = param(
+        1.0, "iSAM2 relinearizes a velocity whose delta exceeds this", unit="m/s", lo=0.0, hi=100.0
+    )
+    relinearize_bias: float = param(
+        0.1, "iSAM2 relinearizes a bias whose delta exceeds this (rad/s and m/s^2)", lo=0.0, hi=100.0
+    )
+    wildfire_threshold: float = param(
+        1e-3, "iSAM2 Gauss-Newton wildfire threshold: deltas below it stop the back-substitution", lo=0.0,
+        hi=1.0,
+    )
+    relinearize_skip: int = param(1, "iSAM2 checks for relinearization every this many updates", lo=1, hi=100)
+    compute_covariance: bool = param(True, "compute pose/twist marginal covariances after every update")
+
+    # Wheel encoder (body velocity factor).
+    wheel_forward_sigma_scale: float = param(
+        1.0, "factor on the reported wheel-speed sigma for the forward component", lo=0.01, hi=1000.0
+    )
+    wheel_forward_sigma_min_mps: float = param(0.01, "floor of the forward wheel-speed sigma", unit="m/s",
+                                               lo=1e-6, hi=10.0)
+    wheel_lateral_sigma_mps: float = param(0.05, "non-holonomic sigma of the lateral body velocity",
+                                           unit="m/s", lo=1e-6, hi=10.0)
+    wheel_vertical_sigma_mps: float = param(0.05, "non-holonomic sigma of the vertical body velocity",
+                                            unit="m/s", lo=1e-6, hi=10.0)
+    wheel_max_variance: float = param(100.0, "wheel-speed variances above this are rejected", unit="m^2/s^2",
+                                      lo=1e-9, hi=1e6)
+    wheel_max_speed_mps: float = param(10.0, "wheel speeds above this are rejected", unit="m/s",
+                                       lo=0.1, hi=100.0)
+
+    # GPR forward speed.
+    gpr_sigma_scale: float = param(1.0, "factor on the reported GPR speed sigma", lo=0.01, hi=1000.0)
+    gpr_sigma_min_mps: float = param(0.005, "floor of the GPR speed sigma", unit="m/s", lo=1e-6, hi=10.0)
+    gpr_max_variance: float = param(100.0, "GPR speed variances above this are rejected", unit="m^2/s^2",
+                                    lo=1e-9, hi=1e6)
+    gpr_max_speed_mps: float = param(10.0, "GPR speeds above this are rejected", unit="m/s", lo=0.1, hi=100.0)
+    gpr_max_window_s: float = param(30.0, "GPR observations spanning more than this are rejected", unit="s",
+                                    lo=0.01, hi=600.0)
+    gpr_max_pending: int = param(200, "GPR observations waiting for their keyframe; more are dropped",
+                                 lo=1, hi=100000)
+
+    # Start-up: gravity alignment and priors.
+    init_imu_samples: int = param(
+        200, "IMU samples averaged for gravity alignment (and the gyro bias)", unit="samples",
+        lo=1, hi=100000,
+    )
+    init_static_accel_std_mps2: float = param(
+        0.4, "per-axis accel std below which the start-up window counts as static", unit="m/s^2",
+        lo=0.0, hi=10.0,
+    )
+    init_static_gyro_std_radps: float = param(
+        0.1, "per-axis gyro std below which the start-up window counts as static", unit="rad/s",
+        lo=0.0, hi=10.0,
+    )
+    init_tilt_sigma_rad: float = param(0.02, "prior sigma of roll/pitch after a static alignment", unit="rad",
+                                       lo=1e-6, hi=3.0)
+    init_tilt_sigma_moving_rad: float = param(0.1, "prior sigma of roll/pitch when not static", unit="rad",
+                                              lo=1e-6, hi=3.0)
+    init_yaw_sigma_rad: float = param(1e-3, "prior sigma of yaw (the odom frame's yaw is fixed)", unit="rad",
+                                      lo=1e-6, hi=3.0)
+    init_position_sigma_m: float = param(
+        1e-3, "prior sigma of the first position", unit="m", lo=1e-6, hi=100.0
+    )
+    init_velocity_sigma_mps: float = param(0.02, "prior sigma of the first velocity when static", unit="m/s",
+                                           lo=1e-6, hi=10.0)
+    init_velocity_sigma_moving_mps: float = param(0.5, "prior sigma of the first velocity when not static",
+                                                  unit="m/s", lo=1e-6, hi=10.0)
+    init_gyro_bias_sigma_radps: float = param(5e-3, "prior sigma of the gyro bias (static: around the mean)",
+                                              unit="rad/s", lo=1e-9, hi=1.0)
+    init_gyro_bias_sigma_moving_radps: float = param(0.05, "prior sigma of the gyro bias when not static",
+                                                     unit="rad/s", lo=1e-9, hi=1.0)
+    init_accel_bias_sigma_mps2: float = param(0.1, "prior sigma of the accelerometer bias", unit="m/s^2",
+                                              lo=1e-9, hi=10.0)
+
+    # Sanity limits: a state beyond them resets the graph.
+    sanity_max_speed_mps: float = param(15.0, "estimated speeds above this reset the graph", unit="m/s",
+                                        lo=0.1, hi=1000.0)
+    sanity_max_gyro_bias_radps: float = param(0.5, "estimated gyro biases above this reset the graph",
+                                              unit="rad/s", lo=1e-4, hi=100.0)
+    sanity_max_accel_bias_mps2: float = param(3.0, "estimated accel biases above this reset the graph",
+                                              unit="m/s^2", lo=1e-3, hi=100.0)
+    clock_jump_back_s: float = param(
+        1.0, "a stamp or clock going back by more than this resets the graph (bag loop); less is rejected",
+        unit="s", lo=0.0, hi=3600.0,
+    )
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.max_keyframe_gap_s + self.marginalize_block_s >= self.smoother_lag_s:
+            raise ConfigError(
+                f"{self.component}: max_keyframe_gap_s + marginalize_block_s "
+                f"({self.max_keyframe_gap_s} + {self.marginalize_block_s}) must be below smoother_lag_s "
+                f"({self.smoother_lag_s})"
+            )

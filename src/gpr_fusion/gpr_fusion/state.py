@@ -1,0 +1,102 @@
+"""Output types of the estimator: frozen dataclasses of int-ns stamps and numpy arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The state at one stamp, in ROS conventions (odom ENU-like, body FLU).
+
+    Shapes: `p_odom_m` (3,), `quat_xyzw` (4,) orientation of body in odom, `v_odom_mps` (3,),
+    `v_body_mps` (3,), `omega_body_radps` (3,) bias-corrected, `pose_cov_ros` (6, 6) ordered
+    [x y z roll pitch yaw] with the translation block in the odom frame and the rotation block
+    about the body axes, `twist_cov_ros` (6, 6) body frame [vx vy vz wx wy wz]. Covariances are
+    NaN when covariance computation is off. `propagated` is True for IMU-rate predictions
+    between updates (their covariance is the last keyframe's).
+    """
+
+    t_ns: int
+    p_odom_m: np.ndarray
+    quat_xyzw: np.ndarray
+    v_odom_mps: np.ndarray
+    v_body_mps: np.ndarray
+    omega_body_radps: np.ndarray
+    pose_cov_ros: np.ndarray
+    twist_cov_ros: np.ndarray
+    gyro_bias_radps: np.ndarray
+    accel_bias_mps2: np.ndarray
+    propagated: bool = False
+
+    def __post_init__(self) -> None:
+        for name in (
+            "p_odom_m", "quat_xyzw", "v_odom_mps", "v_body_mps", "omega_body_radps",
+            "pose_cov_ros", "twist_cov_ros", "gyro_bias_radps", "accel_bias_mps2",
+        ):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class UpdateStats:
+    """What one keyframe update did.
+
+    `reason`: "init", "imu_count" or "timer"; `update_time_ms`: wall time of the whole update
+    (factor building, smoother update, estimate and marginals), `update_cpu_ms` the process CPU
+    time it took (the same on an idle core; less when the core is shared); `gpr_used`, `gpr_too_late`,
+    `gpr_dropped`: GPR observations handled in this update; `covariance_carried`: the estimate
+    carries the previous keyframe's marginals (updates that attach late GPR factors).
+    """
+
+    t_ns: int
+    keyframe_index: int
+    reason: str
+    update_time_ms: float
+    update_cpu_ms: float
+    factors_added: int
+    imu_samples: int
+    imu_gap: bool
+    wheel_samples: int
+    gpr_used: int
+    gpr_too_late: int
+    gpr_dropped: int
+    window_keyframes: int
+    covariance_carried: bool = False
+
+
+@dataclass(frozen=True)
+class Update:
+    """The result of one keyframe update: the estimate at the new keyframe and the stats."""
+
+    estimate: Estimate
+    stats: UpdateStats
+
+
+@dataclass(frozen=True)
+class ResetEvent:
+    """A graph reset: when (stamp of the input that caused it), why, and how many so far."""
+
+    t_ns: int
+    reason: str
+    count: int
+
+
+@dataclass(frozen=True)
+class TrajectoryHistory:
+    """Keyframe poses: smoothed inside the window, final (as marginalised) before it.
+
+    Shapes: `t_ns` (K,) int64, `p_odom_m` (K, 3), `quat_xyzw` (K, 4), `v_odom_mps` (K, 3).
+    """
+
+    t_ns: np.ndarray
+    p_odom_m: np.ndarray
+    quat_xyzw: np.ndarray
+    v_odom_mps: np.ndarray
