@@ -37,7 +37,7 @@ def _perturbed(values: gtsam.Values, key: int, delta: np.ndarray) -> gtsam.Value
 
 def _numeric_whitened_jacobian(factor: gtsam.CustomFactor, values: gtsam.Values) -> np.ndarray:
     columns = []
-    for key in factor.keys():
+    for key in factor.keys():  # noqa: SIM118 - a gtsam factor, not a dict
         dim = 6 if gtsam.Symbol(key).chr() == ord("x") else 3
         for d in range(dim):
             delta = np.zeros(dim)

@@ -23,8 +23,8 @@ def _interval(held, *, max_hold_ms=50, bias=None):
     )
 
 
-def _predict(pim, v_odom, R=gtsam.Rot3(), bias=None):
-    nav = gtsam.NavState(gtsam.Pose3(R, np.zeros(3)), v_odom)
+def _predict(pim, v_odom, R=None, bias=None):
+    nav = gtsam.NavState(gtsam.Pose3(R if R is not None else gtsam.Rot3(), np.zeros(3)), v_odom)
     return pim.predict(nav, bias if bias is not None else gtsam.imuBias.ConstantBias())
 
 

@@ -55,7 +55,7 @@ def test_a_replayed_bag_gives_odometry_with_ros_frames_increasing_stamps_finite_
     assert {m.header.frame_id for m in odometry} == {"odom"}
     assert {m.child_frame_id for m in odometry} == {"base_link"}
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in odometry]
-    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
     for m in odometry:
         pose_cov = np.array(m.pose.covariance).reshape(6, 6)
         twist_cov = np.array(m.twist.covariance).reshape(6, 6)
