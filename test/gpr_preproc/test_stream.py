@@ -222,3 +222,22 @@ def test_gaps_are_counted_and_memory_stays_bounded(make_sequence):
         in_flight.append(len(proc._stamps))
     assert proc.gap_count == 2 and proc.segment == 2
     assert max(in_flight) == proc.lookahead_traces  # traces pushed but not yet final
+
+
+@pytest.mark.parametrize("site", ["gates_g", "nsh_b", "nsh_h"])
+def test_streaming_equals_batch_on_a_generated_sequence(tmp_path, site):
+    from bag_convert.csv_io import read_sequence
+    from gpr_sim import SimConfig, simulate_to
+
+    seq = read_sequence(simulate_to(tmp_path, SimConfig(site=site, seed=901, duration_s=30.0)))
+    cfg = PreprocConfig.for_site(site)
+    batch = make_pairs(seq.gpr.t_ns, seq.gpr.counts, cfg)
+    proc = StreamingPreprocessor(cfg)
+    stream = [p for t, c in zip(seq.gpr.t_ns.tolist(), seq.gpr.counts, strict=True) for p in proc.push(t, c)]
+    stream += proc.flush()
+    assert len(batch) > 50 and len(stream) == len(batch)
+    for s, b in zip(stream, batch, strict=True):
+        assert (s.pair_index, s.t_prev_ns, s.t_curr_ns, s.segment) == (b.pair_index, b.t_prev_ns, b.t_curr_ns, b.segment)
+        scale = max(float(np.abs(b.curr).max()), 1e-12)
+        np.testing.assert_allclose(s.prev, b.prev, atol=1e-5 * scale)
+        np.testing.assert_allclose(s.curr, b.curr, atol=1e-5 * scale)
