@@ -237,7 +237,8 @@ def test_streaming_equals_batch_on_a_generated_sequence(tmp_path, site):
     stream += proc.flush()
     assert len(batch) > 50 and len(stream) == len(batch)
     for s, b in zip(stream, batch, strict=True):
-        assert (s.pair_index, s.t_prev_ns, s.t_curr_ns, s.segment) == (b.pair_index, b.t_prev_ns, b.t_curr_ns, b.segment)
+        assert (s.pair_index, s.t_prev_ns, s.t_curr_ns) == (b.pair_index, b.t_prev_ns, b.t_curr_ns)
+        assert s.segment == b.segment
         scale = max(float(np.abs(b.curr).max()), 1e-12)
         np.testing.assert_allclose(s.prev, b.prev, atol=1e-5 * scale)
         np.testing.assert_allclose(s.curr, b.curr, atol=1e-5 * scale)
