@@ -40,9 +40,11 @@ test: setup
 demo: setup
 	$(VENV)/bin/gpr-loc demo
 
-# Regenerate the shipped weights (benchmark train split, generated into data/benchmark when missing).
+# Regenerate the shipped weights in order (benchmark train split, generated into data/benchmark when
+# missing): GPR-OdomNet first, then HVS-Net and its ablations, whose labels come from the odometry errors.
 train: setup
 	$(VENV)/bin/gpr-loc train odom
+	$(VENV)/bin/gpr-loc train saliency
 
 lint: setup
 	$(VENV)/bin/python -m ruff check src tools test bench

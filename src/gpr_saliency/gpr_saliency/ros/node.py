@@ -1,17 +1,26 @@
 """gpr_saliency node: /gpr/bscan_pair (gpr_msgs/BScanPair) -> /gpr/saliency (gpr_msgs/SaliencyDecision).
 
-The HVS-Net inference core lands with the saliency issue; until then the node joins the graph,
-declares its parameters and counts every pair as dropped ("no model"), on /diagnostics.
+A thin adapter around `gpr_saliency.inference.SaliencyGate`: every well-formed pair gets one
+decision (score, salient flag, threshold, model id), stamped and framed as the pair, with the
+pair's index. A malformed pair is dropped, counted by reason (``wrong_shape``: rows/cols not
+the model's; ``wrong_length``: an array that does not hold rows x cols values; ``non_finite``)
+and reported on /diagnostics; the node goes on.
 """
 
 from __future__ import annotations
 
-from gpr_msgs.msg import BScanPair, SaliencyDecision
+import time
 
+import numpy as np
+
+from gpr_common.ros.convert import from_float32_field
 from gpr_common.ros.node import GprNode
 from gpr_common.ros.qos import LINK_QOS
 from gpr_common.ros.runner import run_node
+from gpr_msgs.msg import BScanPair, SaliencyDecision
 from gpr_saliency.config import SaliencyConfig
+from gpr_saliency.errors import SaliencyInputError
+from gpr_saliency.inference import SaliencyGate
 
 PAIR_TOPIC = "/gpr/bscan_pair"
 DECISION_TOPIC = "/gpr/saliency"
@@ -20,13 +29,52 @@ DECISION_TOPIC = "/gpr/saliency"
 class SaliencyNode(GprNode[SaliencyConfig]):
     def __init__(self) -> None:
         super().__init__("gpr_saliency", SaliencyConfig)
+        cfg = self.config
+        self.gate = SaliencyGate.from_file(
+            cfg.weights or None, variant=cfg.variant, threshold=cfg.threshold, num_threads=cfg.num_threads
+        )
+        self.n_salient = 0
+        self.infer_s_total = 0.0
         self.pub = self.create_publisher(SaliencyDecision, DECISION_TOPIC, LINK_QOS)
         self.create_subscription(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
-        self.set_diagnostic("model", "none (HVS-Net not built yet)")
+        self.set_diagnostic("model", self.gate.model_id)
+        self.set_diagnostic("threshold", f"{self.gate.threshold:.4f}")
+        self.get_logger().info(f"HVS-Net {self.gate.model_id}, threshold {self.gate.threshold:.4f}")
 
     def on_pair(self, msg: BScanPair) -> None:
         self.counters.receive(PAIR_TOPIC)
-        self.drop(PAIR_TOPIC, "no HVS-Net model")
+        shape = (int(msg.rows), int(msg.cols))
+        if shape != (self.gate.rows, self.gate.window_traces):
+            self.drop(PAIR_TOPIC, "wrong_shape")
+            return
+        prev = from_float32_field(msg.prev)
+        curr = from_float32_field(msg.curr)
+        if prev.size != shape[0] * shape[1] or curr.size != shape[0] * shape[1]:
+            self.drop(PAIR_TOPIC, "wrong_length")
+            return
+        t0 = time.perf_counter()
+        try:
+            decision = self.gate.decide(prev.reshape(shape), curr.reshape(shape))
+        except SaliencyInputError:
+            self.drop(PAIR_TOPIC, "non_finite")  # shape and length are checked above
+            return
+        self.infer_s_total += time.perf_counter() - t0
+        self.counters.accept(PAIR_TOPIC)
+        self.pub.publish(
+            SaliencyDecision(
+                header=msg.header,
+                pair_index=msg.pair_index,
+                salient=bool(decision.salient),
+                score=float(np.float32(decision.score)),
+                threshold=float(np.float32(decision.threshold)),
+                model_id=decision.model_id,
+            )
+        )
+        self.counters.publish(DECISION_TOPIC)
+        self.n_salient += int(decision.salient)
+        n = self.counters.published[DECISION_TOPIC]
+        self.set_diagnostic("salient fraction", f"{self.n_salient / n:.3f}")
+        self.set_diagnostic("mean inference time [ms]", f"{1e3 * self.infer_s_total / n:.2f}")
 
 
 def main() -> None:

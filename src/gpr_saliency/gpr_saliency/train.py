@@ -1,0 +1,554 @@
+"""Training HVS-Net and its ablations on computed labels; the decision threshold for the downstream goal.
+
+1. Odometry estimates on pairs the odometry model did not train on (`gpr_saliency.labels`):
+   `held_out_estimates` (the shipped model on its own validation pairs: the same split as
+   `gpr_odom.train.assemble`, read from its manifest) or `crossfit_estimates` (K odometry
+   models trained with `gpr_odom.train.train_odomnet`, each predicting the fold it left out).
+2. `build_set`: the labelled pairs of every sequence, split by sequence: the last
+   ``val_sequences_per_site`` sequences of every site (by name, i.e. by seed) are validation
+   sequences, so validation measures the gate on ground it has never seen.
+3. `train_hvsnet`: binary cross-entropy weighted to balance the classes of the training pairs,
+   AdamW with cosine decay, two augmentations that keep the label (time reversal: both windows
+   mirrored along the track and swapped, the same ground passed backwards; mirroring: both
+   windows mirrored, mirrored ground), the epoch with the lowest validation loss kept, early
+   stopping, a wall-time budget.
+4. `choose_threshold`: the decision threshold on the validation pairs for the downstream goal:
+   the lowest mean over sites of ``RMSE(kept) / RMSE(all)`` of the odometry error, keeping at
+   least ``min_keep_fraction`` of all pairs and ``min_site_keep_fraction`` of every site's.
+
+`gpr-loc train saliency` (tools/gpr_loc/commands/train_saliency.py) loads the data, calls these
+for every variant and writes the weights with their manifests.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from gpr_saliency.config import HvsModelConfig, SaliencyLabelConfig, SaliencyTrainConfig
+from gpr_saliency.errors import LabelError
+from gpr_saliency.labels import class_balance, fold_of_sequences, odom_error_labels
+from gpr_saliency.model import HvsNet, parameter_count
+
+# --- odometry estimates on pairs the odometry model did not train on -----------------------------------
+
+
+def odom_validation_mask(n_pairs: int, *, val_fraction: float) -> np.ndarray:
+    """(n_pairs,) bool: the pairs of one sequence `gpr_odom.train.assemble` holds out for validation."""
+    n_val = max(1, int(round(val_fraction * n_pairs)))
+    return np.arange(n_pairs) >= n_pairs - n_val
+
+
+def _estimate(estimator_factory: Callable[[str], Any], sp, sel: np.ndarray) -> np.ndarray:
+    est = np.full(len(sp), np.nan)
+    if sel.any():
+        prev = sp.windows[sp.prev_idx[sel]].astype(np.float32)
+        curr = sp.windows[sp.curr_idx[sel]].astype(np.float32)
+        est[sel], _ = estimator_factory(sp.site).estimate_batch(prev, curr)
+    return est
+
+
+def held_out_estimates(
+    pairs: Sequence, odom_weights: Path | str | None = None
+) -> tuple[list[np.ndarray], dict]:
+    """The odometry model's unsigned distances on the pairs it did not train on (NaN elsewhere).
+
+    ``pairs``: `gpr_odom.dataset.SequencePairs` of the training sequences. A sequence the model's
+    manifest lists among its training data contributes its validation part (the model's own
+    split); a sequence it does not list contributes all pairs. Returns one (N,) array per
+    sequence and a description of the source for the manifest.
+    """
+    from gpr_odom.inference import OdomEstimator
+    from gpr_odom.weights import load_weights
+
+    loaded = load_weights(odom_weights)
+    manifest = loaded.manifest
+    trained_on = set(manifest.get("data", {}).get("sequences") or [])
+    val_fraction = manifest.get("train_config", {}).get("val_fraction")
+    if trained_on and not isinstance(val_fraction, (int, float)):
+        raise LabelError(
+            f"{loaded.path}: manifest lacks train_config.val_fraction (needed for its held-out part)"
+        )
+    estimators: dict[str, OdomEstimator] = {}
+
+    def estimator(site: str) -> OdomEstimator:
+        if site not in estimators:
+            table = manifest["variance_model"]
+            from gpr_odom.velocity import VarianceModel
+
+            variance = VarianceModel.from_list(table.get(site, table[""]))
+            estimators[site] = OdomEstimator(
+                loaded.model, variance, site=site, model_id=f"odom:{loaded.sha256[:8]}"
+            )
+        return estimators[site]
+
+    out = []
+    for sp in pairs:
+        if sp.name in trained_on:
+            sel = odom_validation_mask(len(sp), val_fraction=float(val_fraction)) & sp.labels.valid
+        else:
+            sel = sp.labels.valid.copy()
+        out.append(_estimate(estimator, sp, sel))
+    source = {
+        "kind": "held_out",
+        "odom_model": f"odom:{loaded.sha256[:8]}",
+        "odom_weights": str(loaded.path.name),
+        "odom_val_fraction": val_fraction,
+        "note": "the shipped GPR-OdomNet on the pairs its training held out (its validation part)",
+    }
+    return out, source
+
+
+def crossfit_estimates(
+    pairs: Sequence,
+    *,
+    folds: int,
+    odom_model_cfg=None,
+    odom_train_cfg=None,
+    progress: bool = True,
+) -> tuple[list[np.ndarray], dict]:
+    """Out-of-fold odometry distances for every labelled pair: K GPR-OdomNets, each trained (by
+    `gpr_odom.train.train_odomnet`) on the other folds' sequences, predicting its own fold."""
+    from gpr_odom.config import ModelConfig, TrainConfig
+    from gpr_odom.inference import OdomEstimator
+    from gpr_odom.train import assemble, train_odomnet
+    from gpr_preproc.config import PreprocConfig
+
+    mcfg = odom_model_cfg if odom_model_cfg is not None else ModelConfig()
+    tcfg = odom_train_cfg if odom_train_cfg is not None else TrainConfig()
+    pcfg = PreprocConfig()
+    fold = fold_of_sequences([sp.name for sp in pairs], [sp.site for sp in pairs], folds=folds)
+    out: list[np.ndarray] = [np.full(len(sp), np.nan) for sp in pairs]
+    fold_metrics = []
+    for f in range(folds):
+        train = [sp for sp, k in zip(pairs, fold, strict=True) if k != f]
+        ts = assemble(
+            train,
+            sites=mcfg.sites,
+            val_fraction=tcfg.val_fraction,
+            window_traces=pcfg.window_traces,
+            pair_step_traces=pcfg.pair_step_traces,
+        )
+        if progress:
+            print(
+                f"cross-fitting fold {f + 1}/{folds}: GPR-OdomNet on {len(train)} sequences, {len(ts)} pairs"
+            )
+        result = train_odomnet(ts, model_cfg=mcfg, train_cfg=tcfg, progress=progress)
+        fold_metrics.append(
+            {
+                "fold": f,
+                "trained_on": [sp.name for sp in train],
+                "val_rmse_m": result.metrics["val_rmse_m"],
+                "epochs_run": result.metrics["epochs_run"],
+            }
+        )
+        for i, (sp, k) in enumerate(zip(pairs, fold, strict=True)):
+            if k == f:
+                est = OdomEstimator(result.model, result.variance_model[""], site=sp.site)
+                out[i] = _estimate(lambda _site, e=est: e, sp, sp.labels.valid)
+    source = {
+        "kind": "crossfit",
+        "folds": folds,
+        "odom_train_config": tcfg.to_mapping(),
+        "fold_of_sequence": {sp.name: int(k) for sp, k in zip(pairs, fold, strict=True)},
+        "fold_metrics": fold_metrics,
+    }
+    return out, source
+
+
+# --- the labelled set -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class SaliencySet:
+    """Labelled pairs of many sequences. Windows (M, R, W) float16 unit RMS; per pair (N,): window
+    indices, label, odometry error [m] (estimate - |truth|), site index, sequence index, validation flag."""
+
+    windows: np.ndarray
+    prev_idx: np.ndarray
+    curr_idx: np.ndarray
+    salient: np.ndarray
+    error_m: np.ndarray
+    site: np.ndarray
+    sequence: np.ndarray
+    is_val: np.ndarray
+    names: tuple[str, ...]
+    sites: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return int(self.salient.size)
+
+    def site_names(self, idx: np.ndarray | None = None) -> np.ndarray:
+        """Site names (len(idx),) of pairs ``idx`` (default all)."""
+        s = self.site if idx is None else self.site[idx]
+        return np.array(self.sites, dtype=object)[s]
+
+    def balance(self) -> dict[str, dict[str, Any]]:
+        """Class balance of the training and validation pairs, per site and overall."""
+        out = {}
+        for part, sel in (("train", ~self.is_val), ("val", self.is_val)):
+            out[part] = {
+                k: {"n_pairs": v.n_pairs, "n_salient": v.n_salient, "salient_fraction": v.salient_fraction}
+                for k, v in class_balance(self.salient, self.site_names(), mask=sel).items()
+            }
+        return out
+
+
+def validation_sequences(names: Sequence[str], sites: Sequence[str], *, per_site: int) -> set[str]:
+    """The last ``per_site`` sequences (by name) of every site with more than ``per_site`` of them."""
+    out: set[str] = set()
+    for site in sorted(set(sites)):
+        members = sorted(n for n, s in zip(names, sites, strict=True) if s == site)
+        if len(members) > per_site:
+            out.update(members[-per_site:])
+    return out
+
+
+def build_set(
+    pairs: Sequence,
+    est_m: Sequence[np.ndarray],
+    *,
+    label_cfg: SaliencyLabelConfig,
+    val_per_site: int = 1,
+) -> SaliencySet:
+    """Label the pairs (rule ``odom_error``) where an estimate exists and split them by sequence."""
+    if len(pairs) != len(est_m):
+        raise LabelError(f"build_set: {len(pairs)} sequences but {len(est_m)} estimate arrays")
+    sites = tuple(sorted({sp.site for sp in pairs}))
+    val_names = validation_sequences(
+        [sp.name for sp in pairs], [sp.site for sp in pairs], per_site=val_per_site
+    )
+    windows, prev, curr, lab, err, site, seq, val = [], [], [], [], [], [], [], []
+    offset = 0
+    for n, (sp, est) in enumerate(zip(pairs, est_m, strict=True)):
+        use = sp.labels.valid & np.isfinite(est)
+        salient, error = odom_error_labels(est, sp.labels.dist_m, use, max_error_m=label_cfg.max_error_m)
+        windows.append(sp.windows)
+        prev.append(sp.prev_idx[use] + offset)
+        curr.append(sp.curr_idx[use] + offset)
+        lab.append(salient[use])
+        err.append(error[use])
+        site.append(np.full(int(use.sum()), sites.index(sp.site)))
+        seq.append(np.full(int(use.sum()), n))
+        val.append(np.full(int(use.sum()), sp.name in val_names))
+        offset += sp.windows.shape[0]
+    out = SaliencySet(
+        windows=np.concatenate(windows),
+        prev_idx=np.concatenate(prev),
+        curr_idx=np.concatenate(curr),
+        salient=np.concatenate(lab),
+        error_m=np.concatenate(err),
+        site=np.concatenate(site).astype(np.int64),
+        sequence=np.concatenate(seq).astype(np.int64),
+        is_val=np.concatenate(val),
+        names=tuple(sp.name for sp in pairs),
+        sites=sites,
+    )
+    for part, sel in (("training", ~out.is_val), ("validation", out.is_val)):
+        labels = out.salient[sel]
+        if labels.size == 0 or labels.all() or not labels.any():
+            raise LabelError(
+                f"the {part} pairs need both classes ({int(labels.sum())} salient of {labels.size})"
+            )
+    return out
+
+
+# --- training ---------------------------------------------------------------------------------------
+
+
+@dataclass
+class HvsTrainResult:
+    """The trained model (best epoch, eval mode), history, metrics and validation scores."""
+
+    model: HvsNet
+    history: list[dict[str, float]] = field(default_factory=list)
+    metrics: dict[str, Any] = field(default_factory=dict)
+    val_scores: np.ndarray | None = None
+
+
+def pick_device(name: str) -> torch.device:
+    """cuda when asked for and present (auto: when present), else cpu."""
+    if name in ("auto", "cuda") and torch.cuda.is_available():
+        return torch.device("cuda")
+    return torch.device("cpu")
+
+
+def _batch(data: SaliencySet, idx: np.ndarray, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+    prev = torch.from_numpy(data.windows[data.prev_idx[idx]].astype(np.float32)).to(device)
+    curr = torch.from_numpy(data.windows[data.curr_idx[idx]].astype(np.float32)).to(device)
+    return prev, curr
+
+
+def predict_scores(
+    model: HvsNet, data: SaliencySet, idx: np.ndarray, *, device: torch.device, batch_size: int = 256
+) -> np.ndarray:
+    """Scores in [0, 1] (len(idx),) of pairs ``idx`` (eval mode)."""
+    model.eval()
+    out = []
+    with torch.inference_mode():
+        for i in range(0, idx.size, batch_size):
+            prev, curr = _batch(data, idx[i : i + batch_size], device)
+            out.append(torch.sigmoid(model(prev, curr)).float().cpu().numpy())
+    return np.concatenate(out).astype(np.float64) if out else np.zeros(0)
+
+
+def weighted_bce(scores: np.ndarray, labels: np.ndarray, *, pos_weight: float) -> float:
+    """Mean binary cross-entropy of scores (N,) against labels (N,), positives weighted by ``pos_weight``."""
+    p = np.clip(np.asarray(scores, np.float64), 1e-7, 1 - 1e-7)
+    y = np.asarray(labels, bool)
+    loss = -(pos_weight * y * np.log(p) + (~y) * np.log(1 - p))
+    return float(loss.mean()) if loss.size else float("nan")
+
+
+def roc_auc(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Area under the ROC curve (ties count half): P(score of a random positive > a random negative)."""
+    s = np.asarray(scores, np.float64)
+    y = np.asarray(labels, bool)
+    n_pos, n_neg = int(y.sum()), int((~y).sum())
+    if n_pos == 0 or n_neg == 0:
+        return float("nan")
+    order = np.argsort(s, kind="mergesort")
+    ranks = np.empty(s.size)
+    sorted_s = s[order]
+    i = 0
+    while i < s.size:  # average ranks over ties
+        j = i
+        while j + 1 < s.size and sorted_s[j + 1] == sorted_s[i]:
+            j += 1
+        ranks[order[i : j + 1]] = 0.5 * (i + j) + 1.0
+        i = j + 1
+    return float((ranks[y].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
+def train_hvsnet(
+    data: SaliencySet,
+    *,
+    model_cfg: HvsModelConfig | None = None,
+    train_cfg: SaliencyTrainConfig | None = None,
+    progress: bool = True,
+    log_path: Path | None = None,
+    on_epoch: Callable[[dict[str, float]], None] | None = None,
+) -> HvsTrainResult:
+    """Train a fresh HVS-Net (the variant of ``model_cfg``) on ``data``; epochs go to ``log_path`` (JSON
+    lines)."""
+    mcfg = model_cfg if model_cfg is not None else HvsModelConfig()
+    tcfg = train_cfg if train_cfg is not None else SaliencyTrainConfig()
+    device = pick_device(tcfg.device)
+    if device.type == "cpu":
+        torch.set_num_threads(tcfg.num_threads)
+    torch.manual_seed(tcfg.seed)
+    rng = np.random.default_rng(tcfg.seed)
+    model = HvsNet(mcfg).to(device)
+    train_idx = np.flatnonzero(~data.is_val)
+    val_idx = np.flatnonzero(data.is_val)
+    n_pos = int(data.salient[train_idx].sum())
+    pos_weight = (train_idx.size - n_pos) / max(n_pos, 1)
+    criterion = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor(pos_weight, device=device))
+    opt = torch.optim.AdamW(model.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda e: 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(e, tcfg.epochs) / tcfg.epochs))
+    )
+    labels_t = torch.from_numpy(data.salient.astype(np.float32))
+    if log_path is not None:
+        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+    log = open(log_path, "w") if log_path is not None else None  # noqa: SIM115 - closed below
+    bar = _progress(tcfg.epochs, progress, desc=f"train {mcfg.variant}")
+    best: tuple[float, int, dict[str, torch.Tensor] | None] = (math.inf, -1, None)
+    history: list[dict[str, float]] = []
+    t_start = time.monotonic()
+    stop_reason = "epochs"
+    try:
+        for epoch in range(tcfg.epochs):
+            model.train()
+            order = rng.permutation(train_idx)
+            losses = []
+            for i in range(0, order.size, tcfg.batch_size):
+                b = order[i : i + tcfg.batch_size]
+                if b.size < 2:
+                    continue
+                prev, curr = _batch(data, b, device)
+                flip = torch.from_numpy(rng.random(b.size) < tcfg.flip_prob).to(device)[:, None, None]
+                prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
+                mirror = torch.from_numpy(rng.random(b.size) < tcfg.mirror_prob).to(device)[:, None, None]
+                prev, curr = (
+                    torch.where(mirror, prev.flip(-1), prev),
+                    torch.where(mirror, curr.flip(-1), curr),
+                )
+                loss = criterion(model(prev, curr), labels_t[b].to(device))
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                losses.append(float(loss.detach()))
+                if time.monotonic() - t_start > tcfg.time_budget_s:
+                    break
+            sched.step()
+            val_scores = predict_scores(model, data, val_idx, device=device)
+            row = {
+                "epoch": epoch + 1,
+                "train_loss": float(np.mean(losses)) if losses else float("nan"),
+                "val_loss": weighted_bce(val_scores, data.salient[val_idx], pos_weight=pos_weight),
+                "val_auc": roc_auc(val_scores, data.salient[val_idx]),
+                "lr": float(opt.param_groups[0]["lr"]),
+                "elapsed_s": time.monotonic() - t_start,
+            }
+            history.append(row)
+            if log is not None:
+                log.write(json.dumps(row) + "\n")
+                log.flush()
+            if on_epoch is not None:
+                on_epoch(row)
+            if row["val_loss"] < best[0]:
+                best = (
+                    row["val_loss"],
+                    epoch + 1,
+                    {k: v.detach().clone() for k, v in model.state_dict().items()},
+                )
+            bar.set_postfix(
+                loss=f"{row['train_loss']:.3f}",
+                val=f"{row['val_loss']:.3f}",
+                auc=f"{row['val_auc']:.3f}",
+                best=f"{best[0]:.3f}@{best[1]}",
+            )
+            bar.update(1)
+            if epoch + 1 - best[1] >= tcfg.patience:
+                stop_reason = "early stopping"
+                break
+            if time.monotonic() - t_start > tcfg.time_budget_s:
+                stop_reason = "time budget"
+                break
+    finally:
+        bar.close()
+        if log is not None:
+            log.close()
+    if best[2] is not None:
+        model.load_state_dict(best[2])
+    model.eval()
+    val_scores = predict_scores(model, data, val_idx, device=device)
+    metrics: dict[str, Any] = {
+        "val_loss": weighted_bce(val_scores, data.salient[val_idx], pos_weight=pos_weight),
+        "val_auc": roc_auc(val_scores, data.salient[val_idx]),
+        "pos_weight": pos_weight,
+        "best_epoch": best[1],
+        "epochs_run": len(history),
+        "stop_reason": stop_reason,
+        "train_time_s": round(time.monotonic() - t_start, 1),
+        "device": device.type,
+        "n_train_pairs": int(train_idx.size),
+        "n_val_pairs": int(val_idx.size),
+        "parameters": parameter_count(model),
+    }
+    model.cpu()
+    return HvsTrainResult(model=model, history=history, metrics=metrics, val_scores=val_scores)
+
+
+# --- the decision threshold -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ThresholdChoice:
+    """The chosen threshold and what it does on the validation pairs (RMSE in m)."""
+
+    threshold: float
+    objective: float
+    keep_fraction: float
+    rmse_all_m: float
+    rmse_kept_m: float
+    by_site: dict[str, dict[str, float]]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "threshold": self.threshold,
+            "objective": self.objective,
+            "keep_fraction": self.keep_fraction,
+            "rmse_all_m": self.rmse_all_m,
+            "rmse_kept_m": self.rmse_kept_m,
+            "by_site": self.by_site,
+        }
+
+
+def _rmse(e: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(e**2))) if e.size else float("nan")
+
+
+def choose_threshold(
+    scores: np.ndarray,
+    error_m: np.ndarray,
+    site: Sequence[str] | np.ndarray,
+    *,
+    min_keep_fraction: float,
+    min_site_keep_fraction: float,
+    candidates: int = 201,
+) -> ThresholdChoice:
+    """The threshold on ``scores`` (N,) that minimises the mean over sites of RMSE(kept)/RMSE(all) of
+    the odometry errors ``error_m`` (N,), keeping >= the given fractions overall and of every site.
+
+    Candidates are 0 (keep everything: always allowed, objective 1) and the scores' quantiles;
+    a tie goes to the lower threshold (more pairs kept).
+    """
+    s = np.asarray(scores, np.float64)
+    e = np.asarray(error_m, np.float64)
+    names = np.asarray(site, dtype=object)
+    if not (s.shape == e.shape == names.shape) or s.ndim != 1 or s.size == 0:
+        raise LabelError(
+            f"choose_threshold: need equal non-empty 1-D arrays, got {s.shape} {e.shape} {names.shape}"
+        )
+    groups = {g: names == g for g in sorted(set(names.tolist()))}
+    rmse_all = {g: _rmse(e[m]) for g, m in groups.items()}
+    grid = np.unique(np.concatenate([[0.0], np.quantile(s, np.linspace(0.0, 1.0, candidates))]))
+    best = None
+    for t in grid:
+        kept = s >= t
+        if kept.mean() < min_keep_fraction - 1e-12:
+            continue
+        if any(kept[m].mean() < min_site_keep_fraction - 1e-12 for m in groups.values()):
+            continue
+        ratios = [_rmse(e[m & kept]) / rmse_all[g] if rmse_all[g] > 0 else 1.0 for g, m in groups.items()]
+        objective = float(np.mean(ratios))
+        if best is None or objective < best[0] - 1e-12:
+            best = (objective, float(t))
+    assert best is not None  # t = 0 keeps every pair and is always allowed
+    objective, t = best
+    kept = s >= t
+    by_site = {
+        g: {
+            "keep_fraction": float(kept[m].mean()),
+            "rmse_all_m": rmse_all[g],
+            "rmse_kept_m": _rmse(e[m & kept]),
+        }
+        for g, m in groups.items()
+    }
+    return ThresholdChoice(
+        threshold=t,
+        objective=objective,
+        keep_fraction=float(kept.mean()),
+        rmse_all_m=_rmse(e),
+        rmse_kept_m=_rmse(e[kept]),
+        by_site=by_site,
+    )
+
+
+class _NoBar:
+    def set_postfix(self, **kw: Any) -> None:
+        pass
+
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(total: int, enabled: bool, *, desc: str):
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="epoch")

@@ -1,0 +1,223 @@
+"""Label sources, the labelled set and its split, a short training run, the decision threshold."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from gpr_odom.config import ModelConfig as OdomModelConfig
+from gpr_odom.dataset import PairLabels, SequencePairs
+from gpr_odom.inference import OdomEstimator
+from gpr_odom.model import GprOdomNet
+from gpr_odom.train import assemble
+from gpr_odom.velocity import VarianceModel
+from gpr_odom.weights import save_weights as save_odom_weights
+from gpr_saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
+from gpr_saliency.errors import LabelError
+from gpr_saliency.train import (
+    build_set,
+    choose_threshold,
+    held_out_estimates,
+    odom_validation_mask,
+    roc_auc,
+    train_hvsnet,
+    validation_sequences,
+    weighted_bce,
+)
+
+ROWS, COLS = 32, 16
+
+
+def ricker(t: np.ndarray, f: float = 0.1) -> np.ndarray:
+    a = (np.pi * f * t) ** 2
+    return (1.0 - 2.0 * a) * np.exp(-a)
+
+
+def sequence_pairs(
+    name: str, site: str, n: int, *, seed: int, structured: np.ndarray | None = None
+) -> SequencePairs:
+    """n consecutive pairs of ROWS x COLS windows (pair i = windows i and i + 1); all labelled 0.2 m."""
+    rng = np.random.default_rng(seed)
+    structured = np.ones(n + 1, bool) if structured is None else structured
+    r = np.arange(ROWS, dtype=np.float64)[:, None]
+    c = np.arange(COLS, dtype=np.float64)[None, :]
+    windows = []
+    for i in range(n + 1):
+        img = np.repeat(3.0 * ricker(r - 3.0), COLS, axis=1) + rng.normal(0, 0.3, (ROWS, COLS))
+        if structured[i]:
+            img += 2.0 * ricker(r - np.sqrt(20.0**2 + (2.0 * (c - rng.uniform(0, COLS))) ** 2))
+        windows.append(img / np.sqrt(np.mean(img**2)))
+    t = 1_700_000_000 * 10**9 + np.arange(n + 1) * 400_000_000
+    return SequencePairs(
+        name=name,
+        site=site,
+        windows=np.asarray(windows, np.float16),
+        prev_idx=np.arange(n),
+        curr_idx=np.arange(1, n + 1),
+        pair_index=np.arange(n),
+        t_prev_ns=t[:-1],
+        t_curr_ns=t[1:],
+        labels=PairLabels(dist_m=np.full(n, 0.2), wheel_m=np.full(n, 0.21), valid=np.ones(n, bool)),
+    )
+
+
+def test_the_held_out_part_is_the_split_the_odometry_training_uses():
+    sp = sequence_pairs("1-a", "nsh_b", 41, seed=0)
+    for fraction in (0.1, 0.15, 0.25):
+        ts = assemble([sp], sites=("nsh_b",), val_fraction=fraction, window_traces=64, pair_step_traces=8)
+        mask = odom_validation_mask(len(sp), val_fraction=fraction)
+        assert ts.is_val.sum() == mask.sum()
+        assert (mask[ts.prev_idx[ts.is_val]]).all()
+
+
+def test_held_out_estimates_use_the_validation_part_of_trained_sequences_and_all_of_unseen_ones(tmp_path):
+    cfg = OdomModelConfig(
+        rows=ROWS, window_traces=COLS, depth_pool=2, channels=(4, 4, 4), fc_hidden=8, dropout=0.0
+    )
+    torch.manual_seed(0)
+    model = GprOdomNet(cfg)
+    path = tmp_path / "odom.pt"
+    save_odom_weights(
+        path,
+        model,
+        {
+            "variance_model": {"": [1e-4, 0.1]},
+            "git_commit": "test",
+            "data": {"sequences": ["1-a"]},
+            "train_config": {"val_fraction": 0.25},
+        },
+    )
+    seen, unseen = sequence_pairs("1-a", "nsh_b", 20, seed=1), sequence_pairs("2-a", "nsh_b", 10, seed=2)
+    est, source = held_out_estimates([seen, unseen], path)
+    assert np.isnan(est[0][:15]).all() and np.isfinite(est[0][15:]).all()
+    assert np.isfinite(est[1]).all()
+    want, _ = OdomEstimator(model, VarianceModel(1e-4, 0.1), site="nsh_b").estimate_batch(
+        unseen.windows[unseen.prev_idx].astype(np.float32), unseen.windows[unseen.curr_idx].astype(np.float32)
+    )
+    np.testing.assert_allclose(est[1], want, rtol=1e-5)
+    assert source["kind"] == "held_out" and source["odom_val_fraction"] == 0.25
+
+
+def test_the_last_sequence_of_every_site_is_for_validation():
+    names = ["1-a", "2-a", "3-a", "1-b", "2-b", "1-c"]
+    sites = ["a", "a", "a", "b", "b", "c"]
+    assert validation_sequences(names, sites, per_site=1) == {"3-a", "2-b"}
+
+
+def labelled_pairs() -> list[SequencePairs]:
+    out = []
+    for k, (site, seed) in enumerate(itertools.product(("gates_g", "nsh_h"), (1, 2))):
+        structured = np.arange(41) % 4 < 2
+        out.append(sequence_pairs(f"{seed}-{site}", site, 40, seed=10 * k + seed, structured=structured))
+    return out
+
+
+def estimates_from_structure(pairs: list[SequencePairs]) -> list[np.ndarray]:
+    """An 'odometry model' right to 1 cm on pairs whose windows show a hyperbola, 10 cm off otherwise."""
+    est = []
+    for sp in pairs:
+        structured = np.arange(len(sp) + 1) % 4 < 2
+        good = structured[sp.prev_idx] & structured[sp.curr_idx]
+        est.append(np.where(good, 0.21, 0.30))
+    return est
+
+
+def test_the_labelled_set_applies_the_rule_and_splits_by_sequence():
+    pairs = labelled_pairs()
+    data = build_set(pairs, estimates_from_structure(pairs), label_cfg=SaliencyLabelConfig(max_error_m=0.02))
+    assert len(data) == 160 and data.sites == ("gates_g", "nsh_h")
+    assert {data.names[i] for i in np.unique(data.sequence[data.is_val])} == {"2-gates_g", "2-nsh_h"}
+    np.testing.assert_allclose(np.abs(data.error_m[data.salient]), 0.01, atol=1e-9)
+    assert data.salient.mean() == pytest.approx(0.25)
+    balance = data.balance()
+    assert balance["val"]["overall"]["n_pairs"] == 80 and balance["train"]["gates_g"]["n_salient"] == 10
+
+
+def test_a_set_without_both_classes_is_refused():
+    pairs = labelled_pairs()
+    with pytest.raises(LabelError, match="need both classes"):
+        build_set(pairs, [np.full(len(sp), 0.2) for sp in pairs], label_cfg=SaliencyLabelConfig())
+
+
+def test_a_short_run_logs_every_epoch_keeps_the_best_and_is_reproducible(small_cfg, tmp_path):
+    pairs = labelled_pairs()
+    data = build_set(pairs, estimates_from_structure(pairs), label_cfg=SaliencyLabelConfig(max_error_m=0.02))
+    tcfg = SaliencyTrainConfig(epochs=3, batch_size=16, lr=1e-2, patience=10, num_threads=1)
+    log = tmp_path / "log.jsonl"
+    a = train_hvsnet(data, model_cfg=small_cfg, train_cfg=tcfg, progress=False, log_path=log)
+    b = train_hvsnet(data, model_cfg=small_cfg, train_cfg=tcfg, progress=False)
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    assert [r["epoch"] for r in rows] == [1, 2, 3]
+    best = min(rows, key=lambda r: r["val_loss"])
+    assert a.metrics["best_epoch"] == best["epoch"]
+    assert a.metrics["val_loss"] == pytest.approx(best["val_loss"], rel=1e-4)
+    assert a.metrics["pos_weight"] == pytest.approx(3.0)
+    assert a.val_scores.shape == (80,) and not a.model.training
+    for k, v in a.model.state_dict().items():
+        torch.testing.assert_close(v, b.model.state_dict()[k])
+
+
+def test_the_threshold_drops_the_pairs_with_large_errors_when_enough_pairs_remain():
+    scores = np.array([0.9, 0.8, 0.7, 0.6, 0.3, 0.2, 0.95, 0.85, 0.1, 0.05])
+    error = np.array([0.01, -0.01, 0.01, -0.01, 0.2, -0.2, 0.01, -0.01, 0.3, 0.3])
+    site = np.array(["a"] * 6 + ["b"] * 4)
+    choice = choose_threshold(scores, error, site, min_keep_fraction=0.5, min_site_keep_fraction=0.2)
+    assert 0.3 < choice.threshold <= 0.6
+    assert choice.keep_fraction == pytest.approx(0.6)
+    assert choice.rmse_kept_m == pytest.approx(0.01)
+    assert choice.by_site["b"]["keep_fraction"] == pytest.approx(0.5)
+    strict = choose_threshold(scores, error, site, min_keep_fraction=0.9, min_site_keep_fraction=0.2)
+    assert strict.keep_fraction >= 0.9
+
+
+def test_keeping_everything_is_chosen_when_the_scores_say_nothing_about_the_error():
+    scores = np.array([0.5, 0.5, 0.5, 0.5])
+    choice = choose_threshold(
+        scores,
+        np.array([0.1, -0.1, 0.1, -0.1]),
+        np.array(["a"] * 4),
+        min_keep_fraction=0.5,
+        min_site_keep_fraction=0.2,
+    )
+    assert choice.keep_fraction == 1.0 and choice.objective == pytest.approx(1.0)
+
+
+def test_the_roc_auc_is_the_fraction_of_positive_negative_pairs_ranked_right():
+    rng = np.random.default_rng(3)
+    scores = np.round(rng.random(40), 1)  # ties on purpose
+    labels = rng.random(40) < 0.4
+    pos, neg = scores[labels], scores[~labels]
+    brute = np.mean([1.0 if p > q else 0.5 if p == q else 0.0 for p in pos for q in neg])
+    assert roc_auc(scores, labels) == pytest.approx(brute)
+
+
+def test_the_weighted_cross_entropy_weights_positive_pairs():
+    value = weighted_bce(np.array([0.8, 0.4]), np.array([True, False]), pos_weight=2.0)
+    assert value == pytest.approx((-2.0 * np.log(0.8) - np.log(0.6)) / 2)
+
+
+def test_cross_fitting_labels_every_pair_with_a_model_that_did_not_train_on_its_sequence():
+    from gpr_odom.config import TrainConfig as OdomTrainConfig
+    from gpr_saliency.train import crossfit_estimates
+
+    pairs = labelled_pairs()
+    cfg = OdomModelConfig(
+        rows=ROWS, window_traces=COLS, depth_pool=2, channels=(4, 4, 4), fc_hidden=8, dropout=0.0
+    )
+    est, source = crossfit_estimates(
+        pairs,
+        folds=2,
+        odom_model_cfg=cfg,
+        progress=False,
+        odom_train_cfg=OdomTrainConfig(epochs=1, batch_size=16, num_threads=1),
+    )
+    assert source["kind"] == "crossfit" and source["folds"] == 2
+    assert source["fold_of_sequence"] == {"1-gates_g": 0, "2-gates_g": 1, "1-nsh_h": 0, "2-nsh_h": 1}
+    assert [len(m["trained_on"]) for m in source["fold_metrics"]] == [2, 2]
+    for m in source["fold_metrics"]:
+        assert not set(m["trained_on"]) & {n for n, f in source["fold_of_sequence"].items() if f == m["fold"]}
+    assert all(np.isfinite(e).all() and (e >= 0).all() for e in est)

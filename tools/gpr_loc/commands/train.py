@@ -1,0 +1,197 @@
+"""`gpr-loc train MODEL`: train one of the project's networks, one subcommand per model.
+
+    gpr-loc train odom [--out FILE] [--epochs N] [--data PATH ...] ...
+    gpr-loc train saliency [--variants ...] [--labels held_out|crossfit] ... | --report
+
+`odom` trains GPR-OdomNet on the public training split (the benchmark's train seeds, generated
+into --data-dir when missing) or on given CMU-GPR folders, and writes the weights with their
+manifest (default: the shipped weights in src/gpr_odom/gpr_odom/weights/).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+DEFAULT_DATA_DIR = Path("data/benchmark")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = "Train a network of the graph; `gpr-loc train MODEL --help` describes one."
+    sub = parser.add_subparsers(dest="model", required=True, metavar="MODEL")
+    odom = sub.add_parser(
+        "odom",
+        help="GPR-OdomNet: distance between the windows of a B-scan pair (labels from the total station)",
+        description=(
+            "Train GPR-OdomNet on labelled B-scan pairs: the benchmark's training split by default "
+            "(sequences missing from --data-dir are generated first), or the CMU-GPR folders given "
+            "with --data. Writes FILE (state dict), FILE.json (manifest: configs, data, metrics, commit, "
+            "sha256) and FILE.log.jsonl (one line per epoch)."
+        ),
+    )
+    _odom_arguments(odom)
+    odom.set_defaults(run=_main_odom)
+    from gpr_loc.commands.train_saliency import add_saliency_arguments, main_saliency
+
+    saliency = sub.add_parser(
+        "saliency",
+        help="HVS-Net and its ablations HV/HS/VS: is a B-scan pair salient (labels: GPR-OdomNet's errors)",
+        description=(
+            "Train HVS-Net and its ablations on pairs labelled by GPR-OdomNet's error on pairs it did not "
+            "train on, choose each decision threshold on validation sequences, write VARIANT.pt + .json "
+            "(default: the shipped weights in src/gpr_saliency/gpr_saliency/weights/); or, with --report, "
+            "print Table I and the classifier's precision/recall on the test split."
+        ),
+    )
+    add_saliency_arguments(saliency)
+    saliency.set_defaults(run=main_saliency)
+
+
+def main(args: argparse.Namespace) -> int:
+    run: Callable[[argparse.Namespace], int] = args.run
+    return run(args)
+
+
+# --- odom ---------------------------------------------------------------------------------------------
+
+
+def _odom_arguments(p: argparse.ArgumentParser) -> None:
+    from gpr_odom.config import TrainConfig
+
+    d = TrainConfig()
+    p.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="weights file to write (default: the shipped weights, "
+                        "src/gpr_odom/gpr_odom/weights/odomnet.pt)")
+    p.add_argument("--data", type=Path, nargs="+", default=None, metavar="PATH",
+                   help="CMU-GPR sequence folders, or folders holding them "
+                        "(default: the benchmark train split)")
+    p.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR, metavar="DIR",
+                   help="where the benchmark sequences are, generated there when missing "
+                        f"(default {DEFAULT_DATA_DIR})")
+    p.add_argument("--benchmark", type=Path, default=None, metavar="YAML",
+                   help="benchmark file (default: gpr_sim's)")
+    p.add_argument("--sites", nargs="+", default=None, metavar="SITE", help="train on these sites only")
+    p.add_argument("--epochs", type=int, default=d.epochs, help=f"most epochs (default {d.epochs})")
+    p.add_argument("--seed", type=int, default=d.seed, help=f"training seed (default {d.seed})")
+    p.add_argument("--batch-size", type=int, default=d.batch_size,
+                   help=f"pairs per step (default {d.batch_size})")
+    p.add_argument("--lr", type=float, default=d.lr, help=f"learning rate (default {d.lr})")
+    p.add_argument("--patience", type=int, default=d.patience,
+                   help=f"early-stopping patience (default {d.patience})")
+    p.add_argument("--val-sequences", type=int, default=d.val_sequences, metavar="N",
+                   help="whole sequences per site held out for validation, the last of each site "
+                        f"(0: the tail of every sequence instead; default {d.val_sequences})")
+    p.add_argument("--time-budget", type=float, default=d.time_budget_s, metavar="S",
+                   help="stop training after S seconds, keeping the best epoch "
+                        f"(default {d.time_budget_s:g})")
+    p.add_argument("--threads", type=int, default=d.num_threads,
+                   help=f"CPU threads (default {d.num_threads})")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default=d.device,
+                   help="auto: cuda when present, else cpu (default auto)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _benchmark_folders(args: argparse.Namespace) -> tuple[list[Path], dict[str, list[int]]]:
+    from gpr_sim.benchmark import load_benchmark
+    from gpr_sim.sequence import sequence_name, simulate_to
+
+    bench = load_benchmark(args.benchmark)
+    entries = [s for s in bench.select(split="train") if args.sites is None or s.site in args.sites]
+    folders, seeds = [], {}
+    for entry in entries:
+        cfg = entry.config()
+        folder = args.data_dir / sequence_name(cfg)
+        _refuse_stale(folder, entry.duration_s)
+        if not folder.is_dir():
+            print(f"generating {entry.site} seed {entry.seed} ({entry.duration_s:g} s) into {args.data_dir}")
+            folder = simulate_to(args.data_dir, cfg)
+        folders.append(folder)
+        seeds.setdefault(entry.site, []).append(entry.seed)
+    return folders, seeds
+
+
+def _refuse_stale(folder: Path, duration_s: float) -> None:
+    """A folder's name depends on (site, seed) only: refuse one generated with another duration."""
+    from gpr_common.errors import ConfigError
+    from gpr_sim.truth import truth_path
+
+    sidecar = truth_path(folder)
+    if not (folder.is_dir() and sidecar.is_file()):
+        return
+    import numpy as np
+
+    with np.load(sidecar) as z:
+        span_s = float(z["t_ns"][-1] - z["t_ns"][0]) * 1e-9 if z["t_ns"].size else 0.0
+    if abs(span_s - duration_s) > 2.0:
+        raise ConfigError(f"{folder}: holds {span_s:.0f} s, the benchmark asks for {duration_s:g} s "
+                          f"(regenerate: gpr-loc simulate --benchmark train --out {folder.parent} --force)")
+
+
+def _main_odom(args: argparse.Namespace) -> int:
+    from gpr_common.errors import ConfigError
+    from gpr_odom.config import SITES, LabelConfig, ModelConfig, TrainConfig
+
+    if args.sites is not None and set(args.sites) - set(SITES):
+        unknown = ", ".join(sorted(set(args.sites) - set(SITES)))
+        raise ConfigError(f"--sites: unknown {unknown} (known: {', '.join(SITES)})")
+    from gpr_odom.dataset import find_sequence_folders, load_pairs
+    from gpr_odom.train import assemble, train_odomnet, validation_sequences
+    from gpr_odom.weights import save_weights, shipped_weights_path
+    from gpr_preproc.config import PreprocConfig
+
+    tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+                       patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
+                       device=args.device, val_sequences=args.val_sequences)
+    mcfg, lcfg, pcfg = ModelConfig(), LabelConfig(), PreprocConfig()
+    out = args.out if args.out is not None else shipped_weights_path()
+    t0 = time.monotonic()
+    if args.data:
+        folders, seeds = find_sequence_folders(args.data), None
+    else:
+        folders, seeds = _benchmark_folders(args)
+    t_data = time.monotonic()
+    pairs = load_pairs(folders, labels=lcfg, progress=not args.no_progress)
+    val_names = validation_sequences([sp.name for sp in pairs], [sp.site for sp in pairs], tcfg.val_sequences)
+    ts = assemble(pairs, sites=mcfg.sites, val_fraction=tcfg.val_fraction, window_traces=pcfg.window_traces,
+                  pair_step_traces=pcfg.pair_step_traces, val_sequences=val_names or None)
+    t_pairs = time.monotonic()
+    print(f"{len(folders)} sequences, {len(ts)} labelled pairs ({int(ts.is_val.sum())} validation"
+          f"{f' on {len(val_names)} held-out sequences' if val_names else ', the tail of every sequence'}), "
+          f"pairs built in {t_pairs - t_data:.0f} s")
+    log_path = out.with_suffix(".log.jsonl")
+    result = train_odomnet(ts, model_cfg=mcfg, train_cfg=tcfg, progress=not args.no_progress,
+                           log_path=log_path)
+    result.metrics["wall_time_s"] = round(time.monotonic() - t0, 1)
+    manifest = {
+        "preproc_config": pcfg.to_mapping(),
+        "preproc_note": "each sequence is preprocessed with PreprocConfig.for_site(its site): "
+                        "SEC gain per site",
+        "label_config": lcfg.to_mapping(),
+        "train_config": tcfg.to_mapping(),
+        "data": {
+            "source": "benchmark train split" if seeds is not None else "folders",
+            "seeds": seeds,
+            # trained on; the validation sequences are unseen (HVS-Net's held_out labels rely on this)
+            "sequences": [n for n in ts.names if n not in val_names],
+            "validation_sequences": list(val_names),
+        },
+        "metrics": result.metrics,
+        "history": result.history,
+        "variance_model": {k: v.to_list() for k, v in result.variance_model.items()},
+    }
+    mpath = save_weights(out, result.model, manifest)
+    m = result.metrics
+    print(f"best epoch {m['best_epoch']} of {m['epochs_run']} ({m['stop_reason']}), "
+          f"validation RMSE {m['val_rmse_m'] * 100:.2f} cm (blind {m['val_rmse_blind_m'] * 100:.2f} cm), "
+          f"training {m['train_time_s']:.0f} s, total {m['wall_time_s']:.0f} s on {m['device']}")
+    for site in mcfg.sites:
+        row = m.get(f"val_{site}")
+        if row:
+            g, w = row["gpr"], row["wheel"]
+            print(f"  {site:8s} val: GPR RMSE {g['rmse_cm']:.2f} cm, "
+                  f"|bias| {g['mean_abs_bias_pct']:.2f} %  | "
+                  f"wheel RMSE {w['rmse_cm']:.2f} cm, |bias| {w['mean_abs_bias_pct']:.2f} %")
+    print(f"wrote {out}, {mpath} and {log_path}")
+    return 0
