@@ -12,7 +12,7 @@ import pytest
 from gpr_odom.config import SITES, TrainConfig
 from gpr_odom.dataset import pairs_from_sequence
 from gpr_odom.errors import DatasetError
-from gpr_odom.train import assemble, train_odomnet
+from gpr_odom.train import assemble, train_odomnet, validation_sequences
 
 
 @pytest.fixture
@@ -34,6 +34,24 @@ def test_the_last_part_of_each_sequence_is_validation_with_a_guard_of_one_window
     np.testing.assert_allclose(ts.target_m, np.abs(ts.label_m))
     assert ts.windows.shape[0] == sum(sp.windows.shape[0] for sp in two_runs)
     assert ts.names == tuple(sp.name for sp in two_runs)
+
+
+def test_whole_held_out_sequences_are_validation_and_the_others_lose_their_tails(two_runs):
+    ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8,
+                  val_sequences={two_runs[1].name})
+    held, kept = two_runs[1], two_runs[0]
+    assert ts.is_val[ts.sequence == 1].all() and ts.is_val.sum() == held.labels.valid.sum()
+    n_val = int(round(0.25 * len(kept)))
+    assert not ts.is_val[ts.sequence == 0].any()
+    assert (ts.sequence == 0).sum() == kept.labels.valid[: len(kept) - n_val - 8].sum()
+
+
+def test_the_validation_sequences_are_the_last_of_each_site_and_never_all_of_one():
+    names = ["a1", "b1", "a2", "a3", "b2", "c1"]
+    sites = ["a", "b", "a", "a", "b", "c"]
+    assert validation_sequences(names, sites, 2) == ["a2", "a3", "b2"]
+    assert validation_sequences(names, sites, 1) == ["a3", "b2"]
+    assert validation_sequences(names, sites, 0) == []
 
 
 def test_a_sequence_of_a_site_the_model_does_not_know_is_refused(two_runs):

@@ -9,35 +9,61 @@
 #   - per site, at least 3 test sequences, each at least 150 s long (the trajectory design
 #     keeps the cart moving so that 150 s always cover more than 60 m; a test checks it);
 #   - a (site, seed) pair appears only once, so train and test never share a subsurface.
+# The training split is many short sequences (12 x 80 s per site) rather than a few long ones:
+# every seed is a new subsurface, and an odometry network needs many to generalise to unseen ones.
 # The whole benchmark (4500 s of data) generates in well under 2 minutes on one core.
 version: 1
 sites:
   gates_g:
     train:
-      - {seed: 101, duration_s: 240}
-      - {seed: 102, duration_s: 240}
-      - {seed: 103, duration_s: 240}
-      - {seed: 104, duration_s: 240}
+      - {seed: 101, duration_s: 80}
+      - {seed: 102, duration_s: 80}
+      - {seed: 103, duration_s: 80}
+      - {seed: 104, duration_s: 80}
+      - {seed: 105, duration_s: 80}
+      - {seed: 106, duration_s: 80}
+      - {seed: 107, duration_s: 80}
+      - {seed: 108, duration_s: 80}
+      - {seed: 109, duration_s: 80}
+      - {seed: 110, duration_s: 80}
+      - {seed: 111, duration_s: 80}
+      - {seed: 112, duration_s: 80}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
       - {seed: 903, duration_s: 180}
   nsh_b:
     train:
-      - {seed: 101, duration_s: 240}
-      - {seed: 102, duration_s: 240}
-      - {seed: 103, duration_s: 240}
-      - {seed: 104, duration_s: 240}
+      - {seed: 101, duration_s: 80}
+      - {seed: 102, duration_s: 80}
+      - {seed: 103, duration_s: 80}
+      - {seed: 104, duration_s: 80}
+      - {seed: 105, duration_s: 80}
+      - {seed: 106, duration_s: 80}
+      - {seed: 107, duration_s: 80}
+      - {seed: 108, duration_s: 80}
+      - {seed: 109, duration_s: 80}
+      - {seed: 110, duration_s: 80}
+      - {seed: 111, duration_s: 80}
+      - {seed: 112, duration_s: 80}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
       - {seed: 903, duration_s: 180}
   nsh_h:
     train:
-      - {seed: 101, duration_s: 240}
-      - {seed: 102, duration_s: 240}
-      - {seed: 103, duration_s: 240}
-      - {seed: 104, duration_s: 240}
+      - {seed: 101, duration_s: 80}
+      - {seed: 102, duration_s: 80}
+      - {seed: 103, duration_s: 80}
+      - {seed: 104, duration_s: 80}
+      - {seed: 105, duration_s: 80}
+      - {seed: 106, duration_s: 80}
+      - {seed: 107, duration_s: 80}
+      - {seed: 108, duration_s: 80}
+      - {seed: 109, duration_s: 80}
+      - {seed: 110, duration_s: 80}
+      - {seed: 111, duration_s: 80}
+      - {seed: 112, duration_s: 80}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}

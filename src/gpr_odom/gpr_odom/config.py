@@ -128,8 +128,14 @@ class TrainConfig(Config):
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)
     lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
+    val_sequences: int = param(
+        2, "whole sequences per site held out for validation (early stopping, variance model): the last ones "
+        "of each site in data order, at most all but one; 0 = validate on the val_fraction tails instead",
+        unit="sequences", lo=0, hi=100,
+    )
     val_fraction: float = param(
-        0.15, "last part of every sequence's pairs held out for validation (early stopping, variance)",
+        0.1, "last part of every training sequence's pairs held out from training; these are the validation "
+        "pairs when val_sequences is 0, else unused (they stay unseen for HVS-Net's held_out labels)",
         lo=0.01, hi=0.5,
     )
     patience: int = param(6, "stop after this many epochs without a better validation RMSE", unit="epochs",
@@ -141,6 +147,11 @@ class TrainConfig(Config):
     flip_prob: float = param(
         0.5, "probability of the time-reversal augmentation (windows mirrored and swapped: backward motion)",
         lo=0.0, hi=1.0,
+    )
+    noise_std: float = param(
+        0.1, "augmentation: white Gaussian noise added to both windows of a training pair, its sigma drawn "
+        "per pair uniformly from 0 to this (windows have unit RMS; an amplitude scale would be a no-op)",
+        lo=0.0, hi=2.0,
     )
     time_budget_s: float = param(
         480.0, "training stops after this much wall time (data loading excluded), keeping the best epoch",

@@ -1,11 +1,16 @@
 """Training GPR-OdomNet on labelled pairs: RMSE loss, seeded, validation split, early stopping.
 
-- Split: in every sequence the last `val_fraction` of its pairs are validation pairs; the
-  ``ceil(W / k)`` pairs before them are left out so no trace is in both splits.
+- Split: whole held-out sequences are the validation pairs (``val_sequences``: by default the
+  last `TrainConfig.val_sequences` sequences of each site, `validation_sequences`): a subsurface
+  the network never trained on, as at test time. In every other sequence the last
+  `val_fraction` of its pairs, and the ``ceil(W / k)`` pairs before them, are left out of
+  training (unseen pairs for HVS-Net's held_out labels). Without ``val_sequences`` those tails
+  are the validation pairs instead (the old split: the same subsurface, so it is optimistic).
 - Targets: the unsigned label distance (the network cannot see direction).
 - Augmentation: time reversal (both windows mirrored along the track and swapped: the same
-  ground passed backwards, the same distance) with probability `flip_prob`; the unknown site
-  with probability `site_dropout` (trains the blind scale).
+  ground passed backwards, the same distance: valid because the target is unsigned) with
+  probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
+  windows; the unknown site with probability `site_dropout` (trains the blind scale).
 - Optimiser: AdamW; the learning rate decays along a cosine to 5 % over the run, the run's
   progress being the larger of epochs done / `epochs` and time spent / `time_budget_s` (so it
   has decayed when either limit ends the run); the epoch with the best validation RMSE (known
@@ -21,7 +26,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,11 +62,27 @@ class TrainingSet:
         return int(self.target_m.size)
 
 
+def validation_sequences(names: Sequence[str], sites: Sequence[str], per_site: int) -> list[str]:
+    """The sequences held out whole for validation: per site the last ``per_site`` of ``names``
+    (in their order), but never all of a site's (at most all but one). ``sites[i]`` is the site of
+    ``names[i]``."""
+    out: list[str] = []
+    if per_site <= 0:
+        return out
+    for site in dict.fromkeys(sites):
+        mine = [n for n, s in zip(names, sites, strict=True) if s == site]
+        out += mine[len(mine) - min(per_site, len(mine) - 1):] if len(mine) > 1 else []
+    return out
+
+
 def assemble(
     pairs: Sequence[SequencePairs], *, sites: Sequence[str], val_fraction: float, window_traces: int,
-    pair_step_traces: int,
+    pair_step_traces: int, val_sequences: Collection[str] | None = None,
 ) -> TrainingSet:
-    """Concatenate the labelled pairs of several sequences and split them (see the module doc)."""
+    """Concatenate the labelled pairs of several sequences and split them (see the module doc).
+
+    ``val_sequences``: names of the sequences that are validation as a whole; None = the tails.
+    """
     if not pairs:
         raise DatasetError("no sequences to train on")
     guard = math.ceil(window_traces / pair_step_traces)
@@ -75,8 +96,16 @@ def assemble(
         n_val = max(1, int(round(val_fraction * count)))
         first_val = count - n_val
         position = np.arange(count)
-        is_val = position >= first_val
-        keep = sp.labels.valid & (is_val | (position < first_val - guard))
+        in_tail = position >= first_val
+        if val_sequences is None:
+            is_val = in_tail
+            keep = sp.labels.valid & (is_val | (position < first_val - guard))
+        elif sp.name in val_sequences:
+            is_val = np.ones(count, dtype=bool)
+            keep = sp.labels.valid.copy()
+        else:
+            is_val = np.zeros(count, dtype=bool)
+            keep = sp.labels.valid & (position < first_val - guard)
         windows.append(sp.windows)
         prev.append(sp.prev_idx[keep] + offset)
         curr.append(sp.curr_idx[keep] + offset)
@@ -199,6 +228,11 @@ def train_odomnet(
                 prev, curr = _batch(ts, b, device)
                 flip = torch.from_numpy(rng.random(b.size) < tcfg.flip_prob).to(device)[:, None, None]
                 prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
+                if tcfg.noise_std > 0:
+                    sigma = torch.from_numpy(rng.random(b.size, dtype=np.float32) * tcfg.noise_std).to(device)
+                    sigma = sigma[:, None, None]
+                    prev = prev + sigma * torch.randn_like(prev)
+                    curr = curr + sigma * torch.randn_like(curr)
                 site = np.where(rng.random(b.size) < tcfg.site_dropout, model.unknown_site, ts.site[b])
                 target = torch.from_numpy(ts.target_m[b]).to(device)
                 pred = model(prev, curr, torch.from_numpy(site).to(device))

@@ -31,6 +31,7 @@ def test_traces_in_give_the_batch_pairs_out_with_stamps_and_indices(probe, start
     pub = probe.node.create_publisher(GprTrace, "/gpr/trace", RELIABLE_QOS)
     node = start_process(sys.executable, "-m", "gpr_preproc.ros.node", name="gpr_preproc")
     assert probe.spin_until(lambda: pub.get_subscription_count() == 1, timeout_s=30), node.output()
+    probe.spin_for(1.0)  # the node's side of the match may come a little later than ours
 
     def trace(t: int, samples: np.ndarray) -> GprTrace:
         return GprTrace(header=Header(stamp=ns_to_stamp(t), frame_id="gpr_link"), samples=to_int16_field(samples),

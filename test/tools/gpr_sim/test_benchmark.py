@@ -51,7 +51,8 @@ def _doc() -> dict:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d: d["sites"]["nsh_b"]["train"].pop(), "sites.nsh_b.train: 720 s, need >= 900 s"),
+        (lambda d: d["sites"]["nsh_b"]["train"].__delitem__(slice(1, None)),
+         f"sites.nsh_b.train: {_doc()['sites']['nsh_b']['train'][0]['duration_s']:.0f} s, need >= 900 s"),
         (lambda d: d["sites"]["gates_g"]["test"].pop(), "sites.gates_g.test: 2 sequences"),
         (lambda d: d["sites"]["nsh_h"]["test"][1].update(duration_s=100), "sites.nsh_h.test seed 902: 100 s"),
         (lambda d: d["sites"]["nsh_h"]["test"][0].update(seed=101), "seed 101 is used twice"),

@@ -41,6 +41,7 @@ class ReplayOptions:
     wait_for: tuple[tuple[str, int], ...] = ()
     wait_timeout_s: float = 30.0
     clock_period_s: float = 0.01
+    settle_s: float = 0.5  # after the subscribers matched here, their side of the match may lag
 
 
 def message_class(msgtype: str) -> type:
@@ -78,6 +79,8 @@ class Replayer:
                 if self.stop_requested:
                     return
                 self.executor.spin_once(timeout_sec=0.05)
+        if self.options.wait_for:
+            time.sleep(self.options.settle_s)
 
     def _sleep_until(self, wall_due_s: float) -> None:
         while not self.stop_requested:
