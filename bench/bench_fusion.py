@@ -14,17 +14,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-for sub in ("src/gpr_common", "src/gpr_fusion"):
-    sys.path.insert(0, str(ROOT / sub))
-
-from gpr_fusion import FusionConfig, FusionEstimator  # noqa: E402
+from gpr_fusion import FusionConfig, FusionEstimator
 
 G_MPS2 = 9.80665
 IMU_DT_NS = 5_000_000
