@@ -12,7 +12,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 CORE_ROOTS = [REPO / "src" / name / name for name in
               ("gpr_common", "gpr_preproc", "gpr_saliency", "gpr_odom", "gpr_fusion")]
-CORE_ROOTS += [REPO / "tools" / name for name in ("gpr_sim", "bag_convert")]
+CORE_ROOTS += [REPO / "tools" / name for name in ("gpr_sim", "bag_convert", "gpr_eval")]
 BLOCKED_ROS = ["rclpy", "std_msgs", "sensor_msgs", "nav_msgs", "geometry_msgs", "diagnostic_msgs",
                "builtin_interfaces", "rosgraph_msgs", "gpr_msgs", "tf2_msgs", "rcl_interfaces"]
 

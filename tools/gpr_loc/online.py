@@ -19,7 +19,7 @@ from pathlib import Path
 from gpr_common.errors import GprLocError
 
 #: Inputs of the graph (and the recorder's ground truth) the replayer waits for.
-WAIT_FOR = ("/gpr/trace", "/imu/data", "/wheel/odometry", "/ground_truth/position")
+WAIT_FOR = ("/gpr/trace", "/imu/data", "/wheel/odometry:2", "/ground_truth/position")  # wheel: fusion + gpr_odom
 RECORD = ("/odometry", "/ground_truth/position", "/gpr/bscan_pair", "/gpr/saliency", "/gpr/velocity",
           "/diagnostics")
 

@@ -39,7 +39,7 @@ def test_a_replayed_bag_gives_odometry_with_ros_frames_increasing_stamps_finite_
                                  "--log-dir", str(tmp_path / "logs"), "--nodes", *nodes], stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
     try:
-        inputs = ["/imu/data", "/wheel/odometry"] + (["/gpr/trace"] if "gpr_preproc" in nodes else [])
+        inputs = ["/imu/data"] + (["/gpr/trace", "/wheel/odometry:2"] if "gpr_odom" in nodes else ["/wheel/odometry"])
         replay = subprocess.Popen([sys.executable, "-m", "gpr_loc.cli", "replay", str(bag), "--rate", "2",
                                    "--wait-for", *inputs],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

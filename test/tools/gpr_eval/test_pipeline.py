@@ -1,0 +1,66 @@
+"""The offline pipeline on a short generated sequence: every mode runs, the same run twice is the same run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gpr_eval.config import MODES, EvalConfig
+from gpr_eval.pairs import NEVER
+from gpr_eval.pipeline import ModelPaths, PipelineConfig, evaluate_prepared, evaluate_sequence, prepare_sequence
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_offline_pipeline_runs_all_three_modes_on_a_short_generated_sequence(evaluated):
+    assert tuple(evaluated.modes) == MODES and evaluated.skipped == {}
+    for mode in MODES:
+        m = evaluated.modes[mode]
+        assert np.isfinite(m.ate.ate_m) and np.isfinite(m.ate_causal.ate_m)
+        assert m.ate.n_matched > 100  # 5 Hz total station over 40 s, minus dropouts
+        assert m.run.counters["resets"] == 0
+    obs = {mode: evaluated.modes[mode].gpr_observations for mode in MODES}
+    assert obs["imu_we"] == 0 < obs["intermittent"] < obs["continuous"]
+    assert evaluated.modes["continuous"].run.counters["gpr_used"] > 0
+    assert evaluated.modes["imu_we"].run.counters["gpr_accepted"] == 0
+    assert evaluated.length_m > 10.0
+
+
+def test_the_pair_table_holds_every_pair_with_its_emission_after_its_current_window(evaluated):
+    p = evaluated.pairs
+    n = len(p)
+    assert n > 50
+    for name in ("t_prev_ns", "t_curr_ns", "t_emit_ns", "dist_m", "variance_m2", "sign", "true_m", "valid"):
+        assert getattr(p, name).shape == (n,)
+    emitted = p.t_emit_ns != NEVER
+    lookahead_ns = (32 + 3) * 45_000_000  # W/2 + L traces at a little over 20 traces/s
+    assert (p.t_emit_ns[emitted] - p.t_curr_ns[emitted] > lookahead_ns).all()
+    assert set(p.scores) == set(p.salient) == {"hvs", "hv", "hs", "vs"}
+    assert p.valid.mean() > 0.8 and np.isfinite(p.dist_m).all()
+
+
+def test_rerunning_the_pipeline_gives_identical_numbers(evaluated, short_sequence: Path, random_models: ModelPaths):
+    again = evaluate_sequence(short_sequence, PipelineConfig(), random_models)
+    for mode in MODES:
+        a, b = evaluated.modes[mode], again.modes[mode]
+        assert a.ate.ate_m == b.ate.ate_m and a.ate_causal.ate_m == b.ate_causal.ate_m
+        np.testing.assert_array_equal(a.run.smoothed.p_odom_m, b.run.smoothed.p_odom_m)
+        np.testing.assert_array_equal(a.run.causal_t_ns, b.run.causal_t_ns)
+    np.testing.assert_array_equal(evaluated.pairs.scores["hvs"], again.pairs.scores["hvs"])
+
+
+def test_without_weights_only_imu_we_runs_and_gives_the_same_trajectory(evaluated, short_sequence, tmp_path):
+    bare = evaluate_sequence(short_sequence, PipelineConfig(), ModelPaths(odom=tmp_path / "none.pt",
+                                                                          saliency_dir=tmp_path))
+    assert set(bare.modes) == {"imu_we"}
+    assert set(bare.skipped) == {"continuous", "intermittent"}
+    assert bare.modes["imu_we"].ate.ate_m == evaluated.modes["imu_we"].ate.ate_m
+
+
+def test_computing_covariances_offline_does_not_change_the_estimates(evaluated, short_sequence, random_models):
+    cfg = PipelineConfig(eval=EvalConfig(compute_covariance=True))
+    with_cov = evaluate_prepared(prepare_sequence(short_sequence, cfg, random_models), cfg, modes=("continuous",))
+    np.testing.assert_array_equal(with_cov.modes["continuous"].run.smoothed.p_odom_m,
+                                  evaluated.modes["continuous"].run.smoothed.p_odom_m)

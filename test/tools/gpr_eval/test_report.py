@@ -1,0 +1,109 @@
+"""results.json holds what the issue lists; the tables are computed and laid out as the paper's."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gpr_eval.config import MODES
+from gpr_eval.errors import ResultsError
+from gpr_eval.report import (
+    PAPER_TABLE_TWO,
+    build_results,
+    load_results,
+    ordering,
+    render_markdown,
+    weighted_table,
+    write_results,
+)
+
+
+def entry(name: str, site: str, length: float, ate: dict[str, float | None]) -> dict:
+    return {"name": name, "site": site, "length_m": length, "ate_m": ate, "ate_causal_m": ate}
+
+
+def test_weighted_ate_per_site_and_overall_is_eq_7_by_hand():
+    entries = [
+        entry("a", "nsh_b", 100.0, {"imu_we": 1.0, "continuous": 0.5, "intermittent": 0.4}),
+        entry("b", "nsh_b", 300.0, {"imu_we": 2.0, "continuous": 0.9, "intermittent": 0.8}),
+        entry("c", "gates_g", 50.0, {"imu_we": 0.6, "continuous": 0.3, "intermittent": None}),
+    ]
+    table = weighted_table(entries)
+    assert list(table) == ["gates_g", "nsh_b", "overall"]
+    assert table["nsh_b"]["imu_we"] == pytest.approx((100 * 1.0 + 300 * 2.0) / 400)
+    assert table["overall"]["continuous"] == pytest.approx((100 * 0.5 + 300 * 0.9 + 50 * 0.3) / 450)
+    assert table["gates_g"]["intermittent"] is None and table["overall"]["intermittent"] is None
+    assert table["nsh_b"]["intermittent"] == pytest.approx((100 * 0.4 + 300 * 0.8) / 400)
+
+
+def test_ordering_says_where_intermittent_below_continuous_below_imu_we_holds():
+    got = ordering({"x": {"imu_we": 1.0, "continuous": 0.5, "intermittent": 0.4},
+                    "y": {"imu_we": 1.0, "continuous": 0.5, "intermittent": 0.6},
+                    "z": {"imu_we": 1.0, "continuous": None, "intermittent": 0.6}})
+    assert got["x"]["holds"] is True
+    assert got["y"] == {"intermittent_below_continuous": False, "continuous_below_imu_we": True, "holds": False}
+    assert got["z"]["holds"] is None
+
+
+@pytest.fixture(scope="module")
+def doc(evaluated) -> dict:
+    return build_results([evaluated], config={"gpr_eval": {"gate_variant": "hvs"}}, data={"source": "test"},
+                         timing={"wall_s": 1.0})
+
+
+@pytest.mark.slow
+def test_results_hold_the_keys_the_issue_lists(doc: dict):
+    seq = doc["sequences"][0]
+    assert {"name", "site", "length_m", "ate_m", "ate_causal_m"} <= set(seq)
+    assert set(seq["ate_m"]) == set(seq["ate_causal_m"]) == set(MODES)
+    assert all(isinstance(v, float) for v in seq["ate_m"].values())
+    site = seq["site"]
+    for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct"):
+        assert set(doc[key]) == {site, "overall"}
+    assert set(doc["weighted_ate_m"]["overall"]) == set(MODES)
+    for row in doc["displacement_rmse_cm"].values():
+        assert set(row) == {"odomnet", "hvs", "hv", "hs", "vs", "wheel_encoder"}
+        assert all({"rmse_cm", "kept_fraction"} <= set(cell) for cell in row.values())
+        assert row["odomnet"]["kept_fraction"] == 1.0 and 0.0 < row["hvs"]["kept_fraction"] < 1.0
+    for row in doc["odometry_bias_pct"].values():
+        assert {"gpr", "wheel_encoder"} <= set(row) and row["wheel_encoder"] >= 0.0
+    # one sequence: the weighted ATE is its ATE
+    assert doc["weighted_ate_m"]["overall"]["imu_we"] == seq["ate_m"]["imu_we"]
+
+
+@pytest.mark.slow
+def test_table_one_rmse_is_the_rmse_of_the_signed_displacements(doc: dict, evaluated):
+    p = evaluated.pairs
+    err = (p.signed_m - p.true_m)[p.valid]
+    assert doc["displacement_rmse_cm"]["overall"]["odomnet"]["rmse_cm"] == pytest.approx(
+        100 * np.sqrt(np.mean(err**2)), rel=1e-5)
+    kept = p.salient["hvs"][p.valid]
+    assert doc["displacement_rmse_cm"]["overall"]["hvs"]["kept_fraction"] == pytest.approx(kept.mean(), abs=1e-4)
+
+
+@pytest.mark.slow
+def test_results_round_trip_through_json_and_the_markdown_shows_both_tables(doc: dict, tmp_path):
+    json_path, md_path = write_results(doc, tmp_path)
+    assert load_results(json_path) == json.loads(json.dumps(doc))
+    text = md_path.read_text()
+    assert "## Table I" in text and "## Table II" in text
+    assert "not the real CMU-GPR data set" in text
+    assert f"{PAPER_TABLE_TWO['intermittent']['overall']:.3f}" in text  # the paper's number beside ours
+    assert f"{doc['weighted_ate_m']['overall']['imu_we']:.3f}" in text
+
+
+def test_a_file_of_another_format_is_refused(tmp_path):
+    path = tmp_path / "results.json"
+    path.write_text('{"format": "something else"}')
+    with pytest.raises(ResultsError, match="not a gpr_eval.results/1 document"):
+        load_results(path)
+
+
+def test_the_markdown_of_an_imu_only_run_marks_missing_numbers():
+    doc = {"sequences": [], "weighted_ate_m": {"overall": {"imu_we": 0.8, "continuous": None, "intermittent": None}},
+           "ordering": ordering({"overall": {"imu_we": 0.8, "continuous": None, "intermittent": None}})}
+    text = render_markdown(doc)
+    assert "| IMU & Wheel Encoder | 0.800 | 0.743 |" in text
+    assert "not decided" in text

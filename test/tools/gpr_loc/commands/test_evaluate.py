@@ -1,0 +1,78 @@
+"""`gpr-loc evaluate` on one short generated sequence, in-process: files, keys, tables, progress bar."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from gpr_loc.commands import evaluate
+
+pytestmark = pytest.mark.slow
+
+
+def run(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser()
+    evaluate.add_arguments(parser)
+    return evaluate.main(parser.parse_args(argv))
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Path]:
+    """A 30 s nsh_b sequence and seeded untrained weights (odometry, the four gates)."""
+    from gpr_odom.model import GprOdomNet
+    from gpr_odom.weights import save_weights as save_odom
+    from gpr_saliency.config import VARIANTS, HvsModelConfig
+    from gpr_saliency.model import HvsNet
+    from gpr_saliency.weights import save_weights as save_gate
+    from gpr_sim import SimConfig, simulate_to
+
+    root = tmp_path_factory.mktemp("evaluate")
+    before = torch.get_num_threads()
+    torch.manual_seed(0)
+    save_odom(root / "odomnet.pt", GprOdomNet(), {"variance_model": {"": [4e-4, 0.05]}, "git_commit": "test"})
+    for variant in VARIANTS:
+        save_gate(root / "gates" / f"{variant}.pt", HvsNet(HvsModelConfig(variant=variant)),
+                  {"decision_threshold": 0.5, "git_commit": "test"})
+    torch.set_num_threads(before)
+    folder = simulate_to(root / "data", SimConfig(site="nsh_b", seed=3, duration_s=30.0))
+    return folder, root / "odomnet.pt", root / "gates"
+
+
+def test_evaluate_writes_results_report_and_plots_for_one_sequence(inputs, tmp_path: Path, capsys):
+    folder, odom, gates = inputs
+    out = tmp_path / "eval"
+    assert run([str(folder), "--out", str(out), "--odom-weights", str(odom), "--saliency-weights-dir", str(gates),
+                "--jobs", "1"]) == 0
+    captured = capsys.readouterr()
+    assert "sequences: 100%" in captured.err  # the progress bar over sequences
+    assert "Table II" in captured.out and "| IMU & Wheel Encoder |" in captured.out
+    doc = json.loads((out / "results.json").read_text())
+    (seq,) = doc["sequences"]
+    assert seq["name"] == folder.name and seq["site"] == "nsh_b" and seq["length_m"] > 5
+    assert all(isinstance(seq[k][m], float) for k in ("ate_m", "ate_causal_m") for m in evaluate.MODES)
+    assert set(doc["weighted_ate_m"]) == set(doc["displacement_rmse_cm"]) == set(doc["odometry_bias_pct"]) == {
+        "nsh_b", "overall"}
+    assert doc["timing"]["real_time_factor"] > 0 and doc["data"]["synthetic"] is True
+    report = (out / "report.md").read_text()
+    assert "## Table I" in report and "## Table II" in report
+    names = {p.name for p in (out / "plots").glob("*.png")}
+    assert {f"trajectory_{folder.name}.png", f"ate_{folder.name}.png", f"pairs_{folder.name}.png",
+            "weighted_ate.png"} <= names
+    assert set(doc["plots"]) == {f"plots/{n}" for n in names}
+
+
+def test_evaluate_without_weights_runs_imu_we_and_says_what_it_skipped(inputs, tmp_path: Path, capsys):
+    folder, _, _ = inputs
+    out = tmp_path / "bare"
+    assert run([str(folder), "--out", str(out), "--odom-weights", str(tmp_path / "missing.pt"),
+                "--saliency-weights-dir", str(tmp_path), "--no-plots", "--no-progress", "--modes", "imu_we",
+                "continuous"]) == 0
+    assert "the modes that need them are skipped" in capsys.readouterr().err
+    (seq,) = json.loads((out / "results.json").read_text())["sequences"]
+    assert isinstance(seq["ate_m"]["imu_we"], float)
+    assert seq["ate_m"]["continuous"] is None and seq["ate_m"]["intermittent"] is None
+    assert seq["skipped_modes"] == {"continuous": "no GPR-OdomNet weights"}

@@ -1,0 +1,81 @@
+"""Many sequences: each one prepared, evaluated in every mode and plotted, in worker processes.
+
+A sequence is one job (`evaluate_job`); with ``jobs > 1`` the jobs run in that many spawned
+processes (a clean interpreter each: no forked torch or gtsam state) and every worker uses
+``num_threads`` torch threads (1 by default), so the numbers do not depend on ``jobs``.
+Results come back in the order of the folders.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from gpr_eval.config import MODES
+from gpr_eval.pipeline import ModelPaths, PipelineConfig, SequenceResult, evaluate_prepared, prepare_sequence
+
+
+def evaluate_job(
+    folder: Path, config: PipelineConfig, paths: ModelPaths, modes: tuple[str, ...], plot_dir: Path | None
+) -> SequenceResult:
+    """One sequence: prepare, run the modes, write its plots into ``plot_dir`` (None: no plots)."""
+    cpu0 = time.process_time()
+    prepared = prepare_sequence(folder, config, paths)
+    result = evaluate_prepared(prepared, config, modes=modes)
+    if plot_dir is not None:
+        from gpr_eval import plots
+
+        gate = config.eval.gate_variant
+        plots.plot_trajectories(result, plot_dir)
+        plots.plot_ate_over_time(result, plot_dir, gate_variant=gate)
+        plots.plot_gate_pairs(result, prepared.bscan, plot_dir, gate_variant=gate, n=config.eval.plot_pairs)
+    return dataclasses.replace(result, cpu_s=time.process_time() - cpu0)
+
+
+def evaluate_folders(
+    folders: Sequence[Path],
+    config: PipelineConfig | None = None,
+    paths: ModelPaths | None = None,
+    *,
+    modes: tuple[str, ...] = MODES,
+    jobs: int = 1,
+    plot_dir: Path | None = None,
+    progress: bool = True,
+) -> list[SequenceResult]:
+    """`evaluate_job` for every folder, ``jobs`` at a time, with a progress bar over sequences."""
+    from tqdm import tqdm
+
+    config = config if config is not None else PipelineConfig()
+    paths = paths if paths is not None else ModelPaths()
+    folders = [Path(f) for f in folders]
+    bar = tqdm(total=len(folders), desc="sequences", unit="seq", disable=not progress, file=sys.stderr)
+    results: list[SequenceResult | None] = [None] * len(folders)
+    try:
+        if jobs <= 1 or len(folders) <= 1:
+            for i, folder in enumerate(folders):
+                bar.set_postfix_str(folder.name, refresh=True)
+                results[i] = evaluate_job(folder, config, paths, modes, plot_dir)
+                bar.update()
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=min(jobs, len(folders)), mp_context=ctx) as pool:
+                futures = {pool.submit(evaluate_job, f, config, paths, modes, plot_dir): i
+                           for i, f in enumerate(folders)}
+                try:
+                    for future in as_completed(futures):
+                        i = futures[future]
+                        results[i] = future.result()
+                        bar.set_postfix_str(folders[i].name, refresh=False)
+                        bar.update()
+                except BaseException:
+                    for future in futures:
+                        future.cancel()
+                    raise
+    finally:
+        bar.close()
+    return [r for r in results if r is not None]

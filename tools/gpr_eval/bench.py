@@ -1,0 +1,205 @@
+"""Speed of the offline pipeline and of the online graph (`gpr-loc bench`).
+
+Offline: the folders are evaluated in ``jobs`` worker processes (`gpr_eval.batch`); the
+real-time factor in total is data seconds / wall seconds, per stage data seconds / the
+stage's seconds summed over the sequences (each worker times its own stages).
+
+Online: one bag is replayed through the launched graph (`gpr_loc.online.run_online`) with two
+observers beside it:
+
+- the probe node (`gpr_eval.ros.probe`): arrival times of IMU messages and /odometry, hence
+  the /odometry latency from the arrival of the IMU message that triggered the keyframe (an
+  IMU-count keyframe carries that message's stamp), and the nodes' final /diagnostics
+  counters: messages a node received against what its publisher sent (the replayer's counts
+  for the bag's topics, the publishing node's counter for the graph's own links);
+- a sampler of /proc/<pid>/stat for each node process (pids from the launcher's log): CPU
+  seconds over the replay, as a percentage of one core.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gpr_eval.pipeline import ModelPaths, PipelineConfig
+
+#: The graph's topics and which node receives them (the diagnostics key is "received TOPIC").
+RECEIVERS = {
+    "/gpr/trace": ("gpr_preproc",),
+    "/imu/data": ("gpr_fusion",),
+    "/wheel/odometry": ("gpr_fusion", "gpr_odom"),
+    "/gpr/bscan_pair": ("gpr_saliency", "gpr_odom"),
+    "/gpr/saliency": ("gpr_odom",),
+    "/gpr/velocity": ("gpr_fusion",),
+}
+#: Who publishes the graph's own links (the diagnostics key is "published TOPIC").
+LINK_PUBLISHERS = {"/gpr/bscan_pair": "gpr_preproc", "/gpr/saliency": "gpr_saliency", "/gpr/velocity": "gpr_odom"}
+_STARTED = re.compile(r"started (\S+) \(pid (\d+)")
+
+
+def offline_benchmark(
+    folders: Sequence[Path], config: PipelineConfig, paths: ModelPaths, *, jobs: int = 2, progress: bool = False
+) -> dict[str, Any]:
+    """Real-time factors of the offline pipeline over ``folders``: per stage and in total."""
+    from gpr_eval.batch import evaluate_folders
+
+    t0 = time.perf_counter()
+    results = evaluate_folders(folders, config, paths, jobs=jobs, progress=progress)
+    wall_s = time.perf_counter() - t0
+    data_s = sum(r.duration_s for r in results)
+    stages: dict[str, float] = {}
+    for r in results:
+        for k, v in r.stage_s.items():
+            stages[k] = stages.get(k, 0.0) + v
+    cpu_s = sum(r.cpu_s for r in results)
+    return {
+        "sequences": [r.name for r in results],
+        "data_s": data_s,
+        "wall_s": wall_s,
+        "cpu_s": cpu_s,
+        "real_time_factor_per_core": data_s / cpu_s if cpu_s > 0 else None,
+        "jobs": jobs,
+        "real_time_factor": data_s / wall_s if wall_s > 0 else float("nan"),
+        "stage_s": stages,
+        "stage_real_time_factor": {k: data_s / v if v > 0 else None for k, v in stages.items()},
+        "sequential_s": sum(stages.values()),
+        "skipped_modes": sorted({m for r in results for m in r.skipped}),
+    }
+
+
+class CpuSampler(threading.Thread):
+    """Samples the CPU seconds of the node processes named in a launcher log, every ``period_s``."""
+
+    def __init__(self, launch_log: Path, *, period_s: float = 0.25) -> None:
+        super().__init__(daemon=True)
+        self.launch_log, self.period_s = Path(launch_log), period_s
+        self.pids: dict[str, int] = {}
+        self.samples: dict[str, list[tuple[int, float]]] = {}  # node -> [(monotonic ns, cpu s)]
+        self._halt = threading.Event()
+        try:
+            import os
+
+            self._tick = os.sysconf("SC_CLK_TCK")
+        except (ValueError, OSError, AttributeError):
+            self._tick = 100
+
+    def stop(self) -> None:
+        self._halt.set()
+        self.join(timeout=5)
+
+    def run(self) -> None:
+        while not self._halt.is_set():
+            if self.launch_log.is_file():
+                for name, pid in _STARTED.findall(self.launch_log.read_text(errors="replace")):
+                    self.pids[name] = int(pid)
+            for name, pid in self.pids.items():
+                cpu = self._cpu_s(pid)
+                if cpu is not None:
+                    self.samples.setdefault(name, []).append((time.monotonic_ns(), cpu))
+            self._halt.wait(self.period_s)
+
+    def _cpu_s(self, pid: int) -> float | None:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            return None
+        return (int(fields[11]) + int(fields[12])) / self._tick  # utime, stime
+
+    def cpu_percent(self, t0_ns: int, t1_ns: int) -> dict[str, float]:
+        """Per node: CPU seconds between the samples nearest t0 and t1, over that wall time, in %."""
+        out = {}
+        for name, rows in self.samples.items():
+            t = np.array([r[0] for r in rows])
+            c = np.array([r[1] for r in rows])
+            inside = (t >= t0_ns) & (t <= t1_ns)
+            if inside.sum() >= 2:
+                i, j = np.flatnonzero(inside)[[0, -1]]
+                out[name] = 100.0 * (c[j] - c[i]) / ((t[j] - t[i]) * 1e-9)
+        return out
+
+
+def latency_ms(probe: dict[str, Any]) -> np.ndarray:
+    """Latencies [ms] of every /odometry whose stamp is an IMU stamp the probe saw arrive."""
+    arrival = {int(s): int(t) for s, t in probe["imu"]}
+    lat = [(int(t) - arrival[int(s)]) * 1e-6 for s, t in probe["odometry"] if int(s) in arrival]
+    return np.array(lat)
+
+
+def delivery(probe: dict[str, Any], replay_output: str) -> dict[str, dict[str, int]]:
+    """Per topic and receiving node: sent, received and dropped (sent - received)."""
+    sent_by_replay = {topic: int(n) for n, topic in re.findall(r"published\s+(\d+)\s+(\S+)", replay_output)}
+    diag = {name.split("/")[-1]: values for name, values in probe.get("diagnostics", {}).items()}
+    out: dict[str, dict[str, int]] = {}
+    for topic, receivers in RECEIVERS.items():
+        if topic in LINK_PUBLISHERS:
+            sent = diag.get(LINK_PUBLISHERS[topic], {}).get(f"published {topic}")
+            sent = int(sent) if sent is not None else None
+        else:
+            sent = sent_by_replay.get(topic)
+        for node in receivers:
+            got = diag.get(node, {}).get(f"received {topic}")
+            if sent is None or got is None:
+                continue
+            out[f"{topic} -> {node}"] = {"sent": sent, "received": int(got), "dropped": sent - int(got)}
+    return out
+
+
+def online_benchmark(
+    bag: Path, params: Path, work_dir: Path, *, rate: float, duration_s: float
+) -> dict[str, Any]:
+    """One replay of ``bag`` at ``rate`` through the graph with the probe and the CPU sampler."""
+    from gpr_loc.online import run_online
+
+    work_dir = Path(work_dir)
+    if work_dir.exists():
+        import shutil
+
+        shutil.rmtree(work_dir)
+    work_dir.mkdir(parents=True)
+    probe_file = work_dir / "probe.json"
+    probe_log = open(work_dir / "probe.log", "wb")  # noqa: SIM115 - closed below
+    probe_proc = subprocess.Popen([sys.executable, "-m", "gpr_eval.ros.probe", "--out", str(probe_file)],
+                                  stdout=probe_log, stderr=subprocess.STDOUT, start_new_session=True)
+    sampler = CpuSampler(work_dir / "launch.log")
+    sampler.start()
+    wall0 = time.monotonic()
+    try:
+        run = run_online(bag, work_dir, params=params, rate=rate)
+    finally:
+        sampler.stop()
+        if probe_proc.poll() is None:
+            probe_proc.send_signal(signal.SIGINT)
+        try:
+            probe_proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            probe_proc.kill()
+            probe_proc.wait()
+        probe_log.close()
+    wall_s = time.monotonic() - wall0
+    probe = json.loads(probe_file.read_text())
+    lat = latency_ms(probe)
+    imu_t = [int(t) for _, t in probe["imu"]]
+    cpu = sampler.cpu_percent(min(imu_t), max(imu_t)) if imu_t else {}
+    return {
+        "rate": rate,
+        "bag_duration_s": duration_s,
+        "wall_s": wall_s,
+        "odometry_received": len(probe["odometry"]),
+        "latency_matched": int(lat.size),
+        "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
+        "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
+        "latency_max_ms": float(lat.max()) if lat.size else None,
+        "delivery": delivery(probe, run.replay_output),
+        "cpu_percent": cpu,
+        "work_dir": str(work_dir),
+    }

@@ -1,0 +1,403 @@
+"""results.json (every number of an evaluation) and its markdown report (the paper's Tables I, II).
+
+`build_results` turns the per-sequence results into one JSON document:
+
+- ``sequences``: per sequence ``name``, ``site``, ``length_m``, ``duration_s``, ``ate_m`` (the
+  smoothed trajectory) and ``ate_causal_m`` (as published at each update), each mode -> m;
+- ``weighted_ate_m`` / ``weighted_ate_causal_m``: per site and ``overall``, mode -> m (eq. 7);
+- ``displacement_rmse_cm``: per site and ``overall``, for ``odomnet`` (all pairs), the gates
+  ``hvs`` ``hv`` ``hs`` ``vs`` (the pairs each keeps) and ``wheel_encoder`` (the encoder over
+  the same pair intervals): ``rmse_cm``, ``kept_fraction``, ``n_pairs``;
+- ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
+  ``gpr`` on the salient pairs, ``gpr_all_pairs`` and ``wheel_encoder``;
+- ``ordering``: per site and overall, whether intermittent < continuous < IMU+WE holds;
+- ``timing`` (wall times, real-time factor: the only part that changes between identical runs)
+  and, after an online check, ``online``.
+
+Missing numbers (a mode without weights, an ATE without ground truth) are ``null``.
+`render_markdown` lays the tables out as the paper does, ours beside the paper's.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gpr_eval.ate import weighted_ate
+from gpr_eval.config import GATE_VARIANTS, MODES
+from gpr_eval.errors import ResultsError
+
+FORMAT = "gpr_eval.results/1"
+SITES = ("gates_g", "nsh_b", "nsh_h")
+OVERALL = "overall"
+
+#: The paper's Table I (cm) on the real CMU-GPR data set: model -> site -> RMSE.
+PAPER_TABLE_ONE = {
+    "odomnet": {"gates_g": 3.894, "nsh_b": 2.136, "nsh_h": 1.982, OVERALL: 2.671},
+    "hv": {"gates_g": 3.551, "nsh_b": 2.284, "nsh_h": 1.945, OVERALL: 2.593},
+    "hs": {"gates_g": 3.721, "nsh_b": 2.287, "nsh_h": 1.961, OVERALL: 2.656},
+    "vs": {"gates_g": 3.774, "nsh_b": 2.322, "nsh_h": 1.951, OVERALL: 2.682},
+    "hvs": {"gates_g": 3.504, "nsh_b": 2.048, "nsh_h": 1.834, OVERALL: 2.462},
+}
+#: The paper's Table II (m): method -> site -> Weighted-ATE; our modes under their keys.
+PAPER_TABLE_TWO = {
+    "Learned GPR Method [15]": {"gates_g": 1.228, "nsh_b": 0.332, "nsh_h": 0.251, OVERALL: 0.590},
+    "SFM [20]": {"gates_g": 0.468, "nsh_b": 0.734, "nsh_h": 0.439, OVERALL: 0.568},
+    "DEC [10]": {"gates_g": 0.47, "nsh_b": 0.52, "nsh_h": 0.57, OVERALL: 0.50},
+    "imu_we": {"gates_g": 0.588, "nsh_b": 1.074, "nsh_h": 1.015, OVERALL: 0.743},
+    "continuous": {"gates_g": 0.353, "nsh_b": 0.751, "nsh_h": 0.380, OVERALL: 0.449},
+    "intermittent": {"gates_g": 0.287, "nsh_b": 0.564, "nsh_h": 0.458, OVERALL: 0.368},
+}
+TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "hv": "HV-OdomNet", "hs": "HS-OdomNet",
+                   "vs": "VS-OdomNet", "hvs": "HVS-OdomNet", "wheel_encoder": "Wheel encoder (same pairs)"}
+TABLE_TWO_NAMES = {"imu_we": "IMU & Wheel Encoder", "continuous": "OdomNet (continuous fusion)",
+                   "intermittent": "HVS-OdomNet (intermittent fusion)"}
+
+
+def _num(x: float | None, digits: int = 6) -> float | None:
+    """A JSON number (rounded), or None for a missing or non-finite value."""
+    if x is None or not math.isfinite(float(x)):
+        return None
+    return round(float(x), digits)
+
+
+def _groups(sites: Sequence[str]) -> list[str]:
+    present = list(dict.fromkeys(sites))
+    return [s for s in SITES if s in present] + sorted(s for s in present if s not in SITES)
+
+
+def sequence_entry(r) -> dict[str, Any]:  # noqa: ANN001 - gpr_eval.pipeline.SequenceResult
+    """One sequence's numbers (modes that did not run are null)."""
+    p = r.pairs
+    gate_kept = {v: _num(float(np.mean(s)), 4) if len(s) else None for v, s in p.salient.items()}
+    return {
+        "name": r.name,
+        "site": r.site,
+        "length_m": _num(r.length_m, 3),
+        "duration_s": _num(r.duration_s, 3),
+        "ate_m": {m: _num(r.modes[m].ate.ate_m) if m in r.modes else None for m in MODES},
+        "ate_causal_m": {m: _num(r.modes[m].ate_causal.ate_m) if m in r.modes else None for m in MODES},
+        "matched_poses": {m: r.modes[m].ate.n_matched for m in r.modes},
+        "gpr_observations": {m: r.modes[m].gpr_observations for m in r.modes},
+        "gpr_used": {m: r.modes[m].run.counters.get("gpr_used", 0) for m in r.modes},
+        "gpr_too_late": {m: r.modes[m].run.counters.get("gpr_too_late", 0) for m in r.modes},
+        "resets": {m: r.modes[m].run.counters.get("resets", 0) for m in r.modes},
+        "updates": {m: int(r.modes[m].run.causal_t_ns.size) for m in r.modes},
+        "pairs": len(p),
+        "pairs_labelled": int(np.sum(p.valid)),
+        "pairs_never_emitted": int(np.sum(p.t_emit_ns < 0)),
+        "pairs_without_direction": int(np.sum(p.sign == 0)),
+        "gate_kept_fraction": gate_kept,
+        "skipped_modes": dict(r.skipped),
+        "dropped_csv_rows": r.dropped_rows,
+    }
+
+
+def weighted_table(entries: Sequence[Mapping[str, Any]], key: str = "ate_m") -> dict[str, dict[str, float | None]]:
+    """Weighted-ATE (eq. 7) per site and overall from sequence entries; null where any ATE is missing."""
+    out: dict[str, dict[str, float | None]] = {}
+    for group in [*_groups([e["site"] for e in entries]), OVERALL]:
+        sel = [e for e in entries if group in (OVERALL, e["site"])]
+        row: dict[str, float | None] = {}
+        for mode in MODES:
+            ates = [e[key][mode] for e in sel]
+            ok = all(a is not None for a in ates) and all((e["length_m"] or 0) > 0 for e in sel)
+            row[mode] = _num(weighted_ate(ates, [e["length_m"] for e in sel])) if ok and sel else None
+        out[group] = row
+    return out
+
+
+def _pooled(results: Sequence) -> dict[str, np.ndarray]:
+    c = np.concatenate
+    pairs = [r.pairs for r in results]
+    gates = [v for v in GATE_VARIANTS if all(v in p.salient for p in pairs)] if pairs else []
+    return {
+        "site": c([np.full(len(p), r.site, dtype=object) for r, p in zip(results, pairs, strict=True)]),
+        "sequence": c([np.full(len(p), r.name, dtype=object) for r, p in zip(results, pairs, strict=True)]),
+        "est": c([p.signed_m for p in pairs]),
+        "true": c([p.true_m for p in pairs]),
+        "wheel": c([p.wheel_m for p in pairs]),
+        "valid": c([p.valid for p in pairs]).astype(bool),
+        **{f"gate_{v}": c([p.salient[v] for p in pairs]).astype(bool) for v in gates},
+    }
+
+
+def displacement_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int | None]]]:  # noqa: ANN001
+    """Table I per site and overall (see the module doc); GPR columns only where the weights exist."""
+    from gpr_odom.metrics import displacement_metrics
+    from gpr_saliency.evaluation import table_one
+
+    if not results:
+        return {}
+    d = _pooled(results)
+    mask = d["valid"]
+    gates = {k[5:]: v for k, v in d.items() if k.startswith("gate_")}
+    have_gpr = bool(mask.any()) and bool(np.isfinite(d["est"][mask]).all())
+    cells = table_one(d["est"], d["true"], d["site"], gates, mask=mask).cells if have_gpr else {}
+    out: dict[str, dict[str, dict[str, float | int | None]]] = {}
+    for group in [*_groups(d["site"].tolist()), OVERALL]:
+        sel = mask & ((d["site"] == group) if group != OVERALL else True)
+        row: dict[str, dict[str, float | int | None]] = {}
+        if group in cells:
+            for col, cell in cells[group].items():
+                row["odomnet" if col == "all" else col] = {
+                    "rmse_cm": _num(100.0 * cell.rmse_m, 4), "kept_fraction": _num(cell.kept_fraction, 4),
+                    "n_pairs": cell.n_kept}
+        wheel = displacement_metrics(d["wheel"], d["true"], d["sequence"], mask=sel)
+        row["wheel_encoder"] = {"rmse_cm": _num(100.0 * wheel.rmse_m, 4), "kept_fraction": 1.0 if sel.any() else None,
+                                "n_pairs": int(sel.sum())}
+        out[group] = row
+    return out
+
+
+def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, float | None]]:  # noqa: ANN001
+    """Mean |per-sequence scale bias| [%] per site and overall: GPR on salient / all pairs, wheel encoder."""
+    from gpr_odom.metrics import displacement_metrics
+
+    if not results:
+        return {}
+    d = _pooled(results)
+    salient = d.get(f"gate_{gate_variant}")
+    out: dict[str, dict[str, float | None]] = {}
+    for group in [*_groups(d["site"].tolist()), OVERALL]:
+        sel = d["valid"] & ((d["site"] == group) if group != OVERALL else True)
+        have_gpr = bool(sel.any()) and bool(np.isfinite(d["est"][sel]).all())
+
+        def pct(est: np.ndarray, mask: np.ndarray) -> float | None:
+            return _num(100.0 * displacement_metrics(est, d["true"], d["sequence"], mask=mask).mean_abs_bias, 4)
+
+        out[group] = {
+            "gpr": pct(d["est"], sel & salient) if have_gpr and salient is not None else None,
+            "gpr_all_pairs": pct(d["est"], sel) if have_gpr else None,
+            "wheel_encoder": pct(d["wheel"], sel),
+        }
+    return out
+
+
+def ordering(weighted: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, bool | None]]:
+    """Per group: intermittent < continuous, continuous < IMU+WE, and both (None where a number is missing)."""
+    out = {}
+    for group, row in weighted.items():
+        i, c, w = row.get("intermittent"), row.get("continuous"), row.get("imu_we")
+        a = None if i is None or c is None else i < c
+        b = None if c is None or w is None else c < w
+        out[group] = {"intermittent_below_continuous": a, "continuous_below_imu_we": b,
+                      "holds": None if a is None or b is None else a and b}
+    return out
+
+
+def build_results(
+    results: Sequence,  # gpr_eval.pipeline.SequenceResult
+    *,
+    config: Mapping[str, Any],
+    data: Mapping[str, Any],
+    timing: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The results.json document of an evaluation."""
+    entries = [sequence_entry(r) for r in results]
+    weighted = weighted_table(entries, "ate_m")
+    gate = str(config.get("gpr_eval", {}).get("gate_variant", "hvs"))
+    models = {k: v for r in results for k, v in r.models.items()}
+    thresholds = {k: _num(v) for r in results for k, v in r.thresholds.items()}
+    return {
+        "format": FORMAT,
+        "data": dict(data),
+        "models": {"ids": models, "thresholds": thresholds, "gate_variant": gate},
+        "config": dict(config),
+        "modes": list(MODES),
+        "sequences": entries,
+        "weighted_ate_m": weighted,
+        "weighted_ate_causal_m": weighted_table(entries, "ate_causal_m"),
+        "ordering": ordering(weighted),
+        "displacement_rmse_cm": displacement_table(results),
+        "odometry_bias_pct": bias_table(results, gate_variant=gate),
+        "timing": dict(timing or {}),
+    }
+
+
+def write_results(doc: Mapping[str, Any], out_dir: Path) -> tuple[Path, Path]:
+    """Write ``results.json`` and ``report.md`` into ``out_dir``; returns both paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    json_path = out_dir / "results.json"
+    json_path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    md_path = out_dir / "report.md"
+    md_path.write_text(render_markdown(doc))
+    return json_path, md_path
+
+
+def load_results(path: Path) -> dict[str, Any]:
+    """A results.json written by `write_results`, checked for its format."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ResultsError(f"{path}: not a readable results file ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ResultsError(f"{path}: not a {FORMAT} document")
+    return doc
+
+
+# --------------------------------------------------------------------------- markdown
+
+
+def _f(x: float | None, digits: int = 3) -> str:
+    return "n/a" if x is None else f"{x:.{digits}f}"
+
+
+def table_one_markdown(doc: Mapping[str, Any]) -> str:
+    """Table I: displacement RMSE [cm], ours (kept fraction) beside the paper's."""
+    table = doc.get("displacement_rmse_cm", {})
+    groups = [g for g in table if g != OVERALL] + [OVERALL]
+    head = "| Model | " + " | ".join(f"{g} ours | {g} paper" for g in groups) + " |"
+    lines = [head, "|---|" + "---:|---:|" * len(groups)]
+    for key in ("odomnet", "hv", "hs", "vs", "hvs", "wheel_encoder"):
+        cells = []
+        for g in groups:
+            c = table.get(g, {}).get(key)
+            ours = "n/a" if c is None or c["rmse_cm"] is None else f"{c['rmse_cm']:.3f}"
+            if c is not None and key not in ("odomnet", "wheel_encoder") and c["kept_fraction"] is not None:
+                ours += f" ({100 * c['kept_fraction']:.0f} %)"
+            paper = PAPER_TABLE_ONE.get(key, {}).get(g)
+            cells.append(f"{ours} | {_f(paper)}" if paper is not None else f"{ours} | —")
+        lines.append(f"| {TABLE_ONE_NAMES[key]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table_two_markdown(doc: Mapping[str, Any], key: str = "weighted_ate_m") -> str:
+    """Table II: Weighted-ATE [m], ours beside the paper's (the paper's other methods: theirs only)."""
+    table = doc.get(key, {})
+    groups = [g for g in table if g != OVERALL] + [OVERALL]
+    head = "| Model | " + " | ".join(f"{g} ours | {g} paper" for g in groups) + " |"
+    lines = [head, "|---|" + "---:|---:|" * len(groups)]
+    for name, row in PAPER_TABLE_TWO.items():
+        label = TABLE_TWO_NAMES.get(name, name)
+        cells = []
+        for g in groups:
+            ours = _f(table.get(g, {}).get(name)) if name in MODES else "—"
+            cells.append(f"{ours} | {_f(row.get(g))}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
+    """One paragraph per group: does intermittent < continuous < IMU+WE hold, and the figures behind it."""
+    weighted, order = doc.get("weighted_ate_m", {}), doc.get("ordering", {})
+    disp, bias = doc.get("displacement_rmse_cm", {}), doc.get("odometry_bias_pct", {})
+    gate = doc.get("models", {}).get("gate_variant", "hvs")
+    out = []
+    for group, o in order.items():
+        w = weighted.get(group, {})
+        figures = (f"IMU+WE {_f(w.get('imu_we'))} m, continuous {_f(w.get('continuous'))} m, "
+                   f"intermittent {_f(w.get('intermittent'))} m")
+        if o["holds"] is None:
+            out.append(f"**{group}**: not decided ({figures}): a mode is missing.")
+            continue
+        if o["holds"]:
+            out.append(f"**{group}**: the ordering holds ({figures}).")
+            continue
+        d, b = disp.get(group, {}), bias.get(group, {})
+        all_c, kept_c, wheel_c = (d.get(k, {}).get("rmse_cm") for k in ("odomnet", gate, "wheel_encoder"))
+        kept = d.get(gate, {}).get("kept_fraction")
+        facts = (f"The {gate.upper()} gate keeps {_f(None if kept is None else 100 * kept, 0)} % of the pairs; GPR's "
+                 f"displacement RMSE is {_f(kept_c, 2)} cm on them against {_f(all_c, 2)} cm on all pairs (wheel "
+                 f"encoder {_f(wheel_c, 2)} cm); GPR's mean |scale bias| is {_f(b.get('gpr'), 2)} % on the kept "
+                 f"pairs and {_f(b.get('gpr_all_pairs'), 2)} % on all, the encoder's "
+                 f"{_f(b.get('wheel_encoder'), 2)} %.")
+        why = []
+        gb_kept, gb_all, wb = b.get("gpr"), b.get("gpr_all_pairs"), b.get("wheel_encoder")
+        if gb_all is not None and wb is not None and gb_all >= wb:
+            why.append("GPR's scale bias is not below the encoder's, so fusing GPR cannot be expected to cut the "
+                       "encoder's drift (DESIGN section 5); the fused modes then differ by little more than noise")
+        if not o["intermittent_below_continuous"]:
+            if kept_c is not None and all_c is not None and kept_c >= all_c:
+                why.append("the gate does not keep the more accurate pairs here")
+            elif gb_kept is not None and gb_all is not None and gb_kept > gb_all:
+                why.append("the kept pairs are more accurate pair by pair but more biased in scale")
+            else:
+                why.append("the gate keeps more accurate pairs, but fewer GPR factors weigh less against the encoder "
+                           "in the smoother (a hypothesis: compare gpr_used per sequence in results.json)")
+        if not o["continuous_below_imu_we"] and not (gb_all is not None and wb is not None and gb_all >= wb):
+            why.append("GPR's per-pair errors at the variance it reports outweigh its smaller bias (a hypothesis: "
+                       "check the variance model and gpr_sigma_scale)")
+        out.append(f"**{group}**: the ordering fails ({figures}). {facts} Possible reasons: " + "; ".join(why) + ".")
+    return out
+
+
+def render_markdown(doc: Mapping[str, Any]) -> str:
+    """The report: data, Table I, Table II (smoothed and as published), ordering, bias, per sequence."""
+    data = doc.get("data", {})
+    models = doc.get("models", {})
+    lines = [
+        "# gpr-loc evaluation",
+        "",
+        f"Data: {len(doc.get('sequences', []))} sequences ({data.get('source', 'folders')}). "
+        + ("**These are synthetic CMU-GPR sequences from the project's generator, not the real CMU-GPR data set "
+           "the paper used: the paper's columns are there for orientation, not for a like-for-like comparison.**"
+           if data.get("synthetic", True) else "**The paper's columns come from its own runs on CMU-GPR.**"),
+        "",
+        "Models: " + (", ".join(f"{k} `{v}`" for k, v in models.get("ids", {}).items()) or "none (IMU+WE only)")
+        + (f"; gate thresholds {models.get('thresholds')}" if models.get("thresholds") else "") + ".",
+        "",
+        "## Table I: RMSE of displacement estimation [cm]",
+        "",
+        "Signed displacement between the two window stamps of every labelled pair against the total station; "
+        "a gate's row is over the pairs it keeps (in brackets: the fraction kept).",
+        "",
+        table_one_markdown(doc),
+        "",
+        "## Table II: Weighted-ATE [m]",
+        "",
+        "ATE per trajectory after SE(3) alignment to the total-station track (final smoothed trajectory), weighted "
+        "by trajectory length (paper eq. 7).",
+        "",
+        table_two_markdown(doc, "weighted_ate_m"),
+        "",
+        "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
+        "",
+        table_two_markdown(doc, "weighted_ate_causal_m"),
+        "",
+        "## Does intermittent < continuous < IMU+WE hold?",
+        "",
+        *[p + "\n" for p in ordering_paragraphs(doc)],
+        "## Odometry scale bias [%] (mean |per-sequence bias|)",
+        "",
+        "| group | GPR, salient pairs | GPR, all pairs | wheel encoder |",
+        "|---|---:|---:|---:|",
+        *[f"| {g} | {_f(b.get('gpr'), 2)} | {_f(b.get('gpr_all_pairs'), 2)} | {_f(b.get('wheel_encoder'), 2)} |"
+          for g, b in doc.get("odometry_bias_pct", {}).items()],
+        "",
+        "## Per sequence: ATE [m] (smoothed / as published)",
+        "",
+        "| sequence | site | length [m] | " + " | ".join(MODES) + " | GPR factors used (cont. / int.) |",
+        "|---|---|---:|" + "---:|" * len(MODES) + "---:|",
+    ]
+    for e in doc.get("sequences", []):
+        ates = " | ".join(f"{_f(e['ate_m'][m])} / {_f(e['ate_causal_m'][m])}" for m in MODES)
+        used = e.get("gpr_used", {})
+        lines.append(f"| {e['name']} | {e['site']} | {_f(e['length_m'], 1)} | {ates} | "
+                     f"{used.get('continuous', 'n/a')} / {used.get('intermittent', 'n/a')} |")
+    online = doc.get("online")
+    if online:
+        lines += ["", "## Online check: the node graph vs the offline pipeline (published trajectory)", "",
+                  "| sequence | mode | replay rate | ATE online [m] | ATE offline [m] | difference | within 5 % |",
+                  "|---|---|---:|---:|---:|---:|---|"]
+        for o in online:
+            diff = o.get("relative_difference")
+            lines.append(f"| {o['sequence']} | {o['mode']} | {o['rate']:g}x | {_f(o.get('ate_m_online'))} | "
+                         f"{_f(o.get('ate_m_offline'))} | {_f(None if diff is None else 100 * diff, 1)} % | "
+                         f"{'yes' if o.get('within_5pct') else 'no'} |")
+    timing = doc.get("timing", {})
+    if timing.get("real_time_factor") is not None:
+        lines += ["", f"Offline pipeline: {timing.get('data_s', 0):.0f} s of data in {timing.get('wall_s', 0):.1f} s "
+                  f"({timing['real_time_factor']:.1f}x real time, {timing.get('jobs', 1)} worker(s)"
+                  + (f"; {timing['real_time_factor_per_core']:.1f}x per core of CPU time)."
+                     if timing.get("real_time_factor_per_core") else ").")]
+    plots = doc.get("plots")
+    if plots:
+        lines += ["", "Plots: " + ", ".join(f"`{p}`" for p in plots)]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""ROS adapters of gpr_eval (rclpy): the benchmark's probe node."""

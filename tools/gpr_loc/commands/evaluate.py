@@ -1,0 +1,179 @@
+"""`gpr-loc evaluate`: the paper's Tables I and II on the public test split or on given sequences.
+
+    gpr-loc evaluate                                   # the benchmark's test split (generated if missing)
+    gpr-loc evaluate FOLDER [FOLDER ...]               # CMU-GPR folders (generated or real), or folders of them
+    gpr-loc evaluate FOLDER --online [--online-rate 2]  # and the same sequence through the node graph
+
+Writes OUT/results.json (every number), OUT/report.md (Table I, Table II, the ordering, per
+sequence) and OUT/plots/*.png, and prints Table II. With ``--online`` each evaluated sequence
+(or those matching ``--online-select``) is replayed through the launched graph in each of
+``--online-modes`` and its /odometry ATE is set beside the offline one (``online`` in results.json).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from gpr_eval.config import GATE_VARIANTS, MODES
+
+DEFAULT_DATA_DIR = Path("data/benchmark")
+DEFAULT_OUT = Path("results/evaluation")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from gpr_eval.config import EvalConfig
+
+    d = EvalConfig()
+    parser.description = (
+        "Run the offline pipeline (preprocess, HVS-Net, GPR-OdomNet, fusion in the modes IMU+WE, continuous and "
+        "intermittent) over the public test split or the given CMU-GPR sequence folders; write results.json, "
+        "report.md (the paper's Table I and II layout) and plots."
+    )
+    parser.add_argument("sequences", nargs="*", type=Path, metavar="SEQUENCE_DIR",
+                        help="CMU-GPR sequence folders or folders holding them (default: the benchmark's test split)")
+    parser.add_argument("--benchmark", type=Path, default=None, metavar="FILE",
+                        help="benchmark definition whose test split is evaluated (default: gpr_sim's)")
+    parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR, metavar="DIR",
+                        help="where the benchmark's sequences are, generated when missing "
+                        f"(default {DEFAULT_DATA_DIR})")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                        help=f"output folder (default {DEFAULT_OUT})")
+    parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES), help="fusion modes (default all)")
+    parser.add_argument("--params", type=Path, default=None, metavar="FILE",
+                        help="the graph's parameters YAML (node configs; default: the nodes' defaults)")
+    parser.add_argument("--odom-weights", type=Path, default=None, metavar="FILE",
+                        help="GPR-OdomNet weights (default: the shipped ones)")
+    parser.add_argument("--saliency-weights-dir", type=Path, default=None, metavar="DIR",
+                        help="folder of HVS-Net VARIANT.pt files (default: the shipped ones)")
+    parser.add_argument("--gate", choices=GATE_VARIANTS, default=d.gate_variant,
+                        help=f"gate of intermittent fusion (default {d.gate_variant})")
+    parser.add_argument("--gpr-latency", type=float, default=d.gpr_latency_s, metavar="S",
+                        help="modelled inference + transport latency of a GPR observation "
+                        f"(default {d.gpr_latency_s:g} s)")
+    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                        help="sequences evaluated in parallel (default: 2, or 1 on a 1-core machine)")
+    parser.add_argument("--online", action="store_true",
+                        help="also replay the sequences through the launched node graph and compare the ATEs")
+    parser.add_argument("--online-modes", nargs="+", choices=MODES, default=list(MODES),
+                        help="modes of the online check (default all)")
+    parser.add_argument("--online-rate", type=float, default=1.0, help="replay speed of the online check (default 1)")
+    parser.add_argument("--online-select", nargs="+", default=None, metavar="TEXT",
+                        help="online check only the sequences whose name contains one of these")
+    parser.add_argument("--no-plots", action="store_true", help="write no plots")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
+    from gpr_sim.benchmark import load_benchmark
+    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.truth import truth_path
+
+    folders = []
+    for entry in load_benchmark(args.benchmark).select(split="test"):
+        cfg = entry.config()
+        folder = args.data_dir / sequence_name(cfg)
+        if not (folder.is_dir() and truth_path(folder).is_file()):
+            print(f"generating {entry.site} seed {entry.seed} ({entry.duration_s:g} s) into {args.data_dir}",
+                  file=sys.stderr)
+            folder = simulate_to(args.data_dir, cfg, overwrite=folder.exists())
+        folders.append(folder)
+    return folders
+
+
+def main(args: argparse.Namespace) -> int:
+    from gpr_common.errors import ConfigError
+    from gpr_eval import report
+    from gpr_eval.batch import evaluate_folders
+    from gpr_eval.config import EvalConfig
+    from gpr_eval.pipeline import ModelPaths, PipelineConfig
+    from gpr_odom.dataset import find_sequence_folders
+    from gpr_sim.truth import truth_path
+
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs {args.jobs}: must be at least 1")
+    if args.online_rate <= 0:
+        raise ConfigError(f"--online-rate {args.online_rate}: must be positive")
+    ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency)
+    config = PipelineConfig.from_params_file(args.params, ev) if args.params else PipelineConfig(eval=ev)
+    paths = ModelPaths(odom=args.odom_weights, saliency_dir=args.saliency_weights_dir)
+    if args.sequences:
+        folders = find_sequence_folders(args.sequences)
+        source = "folders: " + ", ".join(str(p) for p in args.sequences)
+    else:
+        folders = _benchmark_folders(args)
+        source = "the public test split of " + (str(args.benchmark) if args.benchmark else "gpr_sim's benchmark")
+    have_odom, have_gates = paths.available()
+    if not have_odom or args.gate not in have_gates:
+        missing = [] if have_odom else [str(paths.odom_path())]
+        missing += [] if args.gate in have_gates else [str(paths.gate_path(args.gate))]
+        print(f"note: no weights at {', '.join(missing)}: the modes that need them are skipped", file=sys.stderr)
+    plot_dir = None if args.no_plots else args.out / "plots"
+    modes = tuple(m for m in MODES if m in args.modes)
+    t0 = time.perf_counter()
+    results = evaluate_folders(folders, config, paths, modes=modes, jobs=args.jobs, plot_dir=plot_dir,
+                               progress=not args.no_progress)
+    wall_s = time.perf_counter() - t0
+    data_s = sum(r.duration_s for r in results)
+    stages: dict[str, float] = {}
+    for r in results:
+        for k, v in r.stage_s.items():
+            stages[k] = stages.get(k, 0.0) + v
+    cpu_s = sum(r.cpu_s for r in results)
+    timing = {"wall_s": round(wall_s, 3), "data_s": round(data_s, 3), "jobs": args.jobs,
+              "real_time_factor": round(data_s / wall_s, 2) if wall_s > 0 else None,
+              "cpu_s": round(cpu_s, 3), "real_time_factor_per_core": round(data_s / cpu_s, 2) if cpu_s > 0 else None,
+              "stage_wall_s": {k: round(v, 3) for k, v in stages.items()}}
+    data = {"source": source, "sequences": [r.name for r in results],
+            "synthetic": all(truth_path(Path(r.folder)).is_file() for r in results)}
+    cfg_doc = {"gpr_eval": config.eval.to_mapping(), "gpr_fusion": config.fusion.to_mapping(),
+               "gpr_odom": config.odom.to_mapping(), "gpr_saliency": config.saliency.to_mapping(),
+               "gpr_preproc_overrides": dict(config.preproc_overrides)}
+    doc = report.build_results(results, config=cfg_doc, data=data, timing=timing)
+    if plot_dir is not None:
+        from gpr_eval.plots import plot_weighted_ate
+
+        plot_weighted_ate(doc["weighted_ate_m"], plot_dir)
+        doc["plots"] = sorted(str(p.relative_to(args.out)) for p in plot_dir.glob("*.png"))
+    json_path, md_path = report.write_results(doc, args.out)  # the offline numbers are safe before the graph runs
+    failed = 0
+    if args.online:
+        doc["online"] = _online(args, results, config, paths)
+        failed = sum(1 for o in doc["online"] if o.get("error"))
+        report.write_results(doc, args.out)
+    print("\nTable II: Weighted-ATE [m] (ours: synthetic test data; paper: real CMU-GPR)\n")
+    print(report.table_two_markdown(doc))
+    print()
+    for paragraph in report.ordering_paragraphs(doc):
+        print(paragraph.replace("**", ""))
+    if doc.get("online"):
+        print("\nonline vs offline ATE (published trajectory):")
+        for o in doc["online"]:
+            if o.get("error"):
+                print(f"  {o['sequence']} {o['mode']:<12} failed: {o['error']}")
+                continue
+            diff = o["relative_difference"]
+            print(f"  {o['sequence']} {o['mode']:<12} online {report._f(o['ate_m_online'])} m, offline "
+                  f"{report._f(o['ate_m_offline'])} m ({'n/a' if diff is None else f'{100 * diff:+.1f} %'})")
+    print(f"\n{len(results)} sequences, {data_s:.0f} s of data in {wall_s:.1f} s ({timing['real_time_factor']}x real "
+          f"time, {args.jobs} worker(s); {cpu_s:.1f} CPU s in the workers: {timing['real_time_factor_per_core']}x "
+          "per core)")
+    print(f"results: {json_path}\nreport:  {md_path}" + (f"\nplots:   {plot_dir}" if plot_dir else ""))
+    if failed:
+        print(f"gpr-loc evaluate: {failed} online run(s) failed (see results.json: online[].error)", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _online(args: argparse.Namespace, results, config, paths) -> list[dict]:  # noqa: ANN001
+    from gpr_eval.online_check import online_check
+
+    chosen = [r for r in results if args.online_select is None or any(s in r.name for s in args.online_select)]
+    modes = tuple(m for m in MODES if m in args.online_modes and m in args.modes)
+    entries: list[dict] = []
+    for r in chosen:
+        entries += online_check(r, config, paths, work_dir=args.out / "online", modes=modes, rate=args.online_rate,
+                                log=lambda line: print(line, file=sys.stderr))
+    return entries
