@@ -46,8 +46,9 @@ PUBLISHER = textwrap.dedent(
 def test_each_gpr_msgs_type_crosses_between_two_processes_intact(tmp_path, probe):
     import subprocess
 
-    from gpr_msgs.msg import BScanPair, GprTrace, SaliencyDecision
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from gpr_msgs.msg import BScanPair, GprTrace, SaliencyDecision
 
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     got: dict[str, object] = {}

@@ -35,15 +35,14 @@ def make_pairs(n: int) -> list[tuple[int, int, int, np.ndarray, np.ndarray]]:
 def run_node(probe, start_process, weights, *, gate: bool, direction: str,
              wheel_speed_mps: float | None = None, decisions: bool = True, extra: tuple = ()):
     """Start the node, feed it the pairs (decisions interleaved in both orders), collect /gpr/velocity."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import TwistWithCovarianceStamped
-    from gpr_msgs.msg import BScanPair, SaliencyDecision
     from nav_msgs.msg import Odometry
     from std_msgs.msg import Header
 
     from gpr_common.ros.convert import ns_to_stamp, to_float32_field
     from gpr_common.ros.qos import LINK_QOS, RELIABLE_QOS
-
-    from diagnostic_msgs.msg import DiagnosticArray
+    from gpr_msgs.msg import BScanPair, SaliencyDecision
 
     got: list = []
     diagnostics: list = []

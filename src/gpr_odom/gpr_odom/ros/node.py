@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
-from gpr_msgs.msg import BScanPair, SaliencyDecision
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Header
 
@@ -33,6 +32,7 @@ from gpr_common.ros.convert import from_float32_field, ns_to_stamp, stamp_to_ns
 from gpr_common.ros.node import GprNode
 from gpr_common.ros.qos import LINK_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
+from gpr_msgs.msg import BScanPair, SaliencyDecision
 from gpr_odom.config import OdomConfig
 from gpr_odom.errors import OdomInputError
 from gpr_odom.inference import OdomEstimator
