@@ -58,7 +58,7 @@ def test_traces_in_give_the_batch_pairs_out_with_stamps_and_indices(probe, start
             return {}
         return {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
 
-    probe.spin_until(lambda: "dropped /gpr/trace (stamp_backwards)" in counted(), timeout_s=5)
+    probe.spin_until(lambda: counted().get("published /gpr/bscan_pair") == str(len(expected)), timeout_s=5)
     values = counted()
     assert values["dropped /gpr/trace (wrong_length)"] == "1"
     assert values["dropped /gpr/trace (stamp_backwards)"] == "1"
