@@ -152,7 +152,8 @@ def pick_device(name: str) -> torch.device:
     return torch.device("cpu")
 
 
-def _batch(ts: TrainingSet, idx: np.ndarray, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+def pair_batch(ts: Any, idx: np.ndarray, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+    """Both windows (len(idx), R, W) of pairs ``idx`` of a set with ``windows``, ``prev_idx``, ``curr_idx``."""
     prev = torch.from_numpy(ts.windows[ts.prev_idx[idx]].astype(np.float32)).to(device)
     curr = torch.from_numpy(ts.windows[ts.curr_idx[idx]].astype(np.float32)).to(device)
     return prev, curr
@@ -166,7 +167,7 @@ def predict(model: GprOdomNet, ts: TrainingSet, idx: np.ndarray, *, device: torc
     with torch.inference_mode():
         for i in range(0, idx.size, batch_size):
             b = idx[i : i + batch_size]
-            prev, curr = _batch(ts, b, device)
+            prev, curr = pair_batch(ts, b, device)
             site = torch.from_numpy(np.full(b.size, model.unknown_site) if blind else ts.site[b]).to(device)
             out.append(model(prev, curr, site).float().cpu().numpy())
     return np.concatenate(out) if out else np.zeros(0, np.float32)
@@ -225,7 +226,7 @@ def train_odomnet(
                            (time.monotonic() - t_start) / tcfg.time_budget_s)
                 for group in opt.param_groups:
                     group["lr"] = tcfg.lr * _cosine(done)
-                prev, curr = _batch(ts, b, device)
+                prev, curr = pair_batch(ts, b, device)
                 flip = torch.from_numpy(rng.random(b.size) < tcfg.flip_prob).to(device)[:, None, None]
                 prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
                 if tcfg.noise_std > 0:

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from gpr_odom.train import pair_batch, pick_device
 from gpr_saliency.config import HvsModelConfig, SaliencyLabelConfig, SaliencyTrainConfig
 from gpr_saliency.errors import LabelError
 from gpr_saliency.labels import class_balance, fold_of_sequences, odom_error_labels
@@ -274,19 +275,6 @@ class HvsTrainResult:
     val_scores: np.ndarray | None = None
 
 
-def pick_device(name: str) -> torch.device:
-    """cuda when asked for and present (auto: when present), else cpu."""
-    if name in ("auto", "cuda") and torch.cuda.is_available():
-        return torch.device("cuda")
-    return torch.device("cpu")
-
-
-def _batch(data: SaliencySet, idx: np.ndarray, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
-    prev = torch.from_numpy(data.windows[data.prev_idx[idx]].astype(np.float32)).to(device)
-    curr = torch.from_numpy(data.windows[data.curr_idx[idx]].astype(np.float32)).to(device)
-    return prev, curr
-
-
 def predict_scores(
     model: HvsNet, data: SaliencySet, idx: np.ndarray, *, device: torch.device, batch_size: int = 256
 ) -> np.ndarray:
@@ -295,7 +283,7 @@ def predict_scores(
     out = []
     with torch.inference_mode():
         for i in range(0, idx.size, batch_size):
-            prev, curr = _batch(data, idx[i : i + batch_size], device)
+            prev, curr = pair_batch(data, idx[i : i + batch_size], device)
             out.append(torch.sigmoid(model(prev, curr)).float().cpu().numpy())
     return np.concatenate(out).astype(np.float64) if out else np.zeros(0)
 
@@ -374,7 +362,7 @@ def train_hvsnet(
                 b = order[i : i + tcfg.batch_size]
                 if b.size < 2:
                     continue
-                prev, curr = _batch(data, b, device)
+                prev, curr = pair_batch(data, b, device)
                 flip = torch.from_numpy(rng.random(b.size) < tcfg.flip_prob).to(device)[:, None, None]
                 prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
                 mirror = torch.from_numpy(rng.random(b.size) < tcfg.mirror_prob).to(device)[:, None, None]
