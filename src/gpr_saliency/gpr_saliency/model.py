@@ -15,6 +15,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from gpr_odom.model import MaxPool2x2
 from gpr_saliency.config import HvsModelConfig
 from gpr_saliency.errors import SaliencyInputError
 
@@ -34,26 +35,6 @@ def normalise(x: torch.Tensor) -> torch.Tensor:
     The same scaling GPR-OdomNet applies on entry, so both networks see the same picture.
     """
     return x * torch.rsqrt(x.square().mean(dim=(-2, -1), keepdim=True) + _EPS)
-
-
-class MaxPool2x2(nn.Module):
-    """2x2 max pool (stride 2, odd edges dropped), the result of ``nn.MaxPool2d(2)``.
-
-    Without gradients: the max of four strided views (faster on CPU for these small maps).
-
-    Shape:
-        in ``(B, C, H, W)`` -> out ``(B, C, H // 2, W // 2)``.
-    """
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if torch.is_grad_enabled() and x.requires_grad:
-            return nn.functional.max_pool2d(x, 2)
-        h, w = x.shape[2] // 2 * 2, x.shape[3] // 2 * 2
-        x = x[:, :, :h, :w]
-        return torch.maximum(
-            torch.maximum(x[:, :, 0::2, 0::2], x[:, :, 1::2, 0::2]),
-            torch.maximum(x[:, :, 0::2, 1::2], x[:, :, 1::2, 1::2]),
-        )
 
 
 class Branch(nn.Module):
