@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from gpr_common.arrays import as_windows
 from gpr_odom.errors import OdomInputError, WeightsError
 from gpr_odom.model import GprOdomNet
 from gpr_odom.velocity import VarianceModel
@@ -79,16 +80,7 @@ class OdomEstimator:
         return self.model.cfg.window_traces
 
     def _check(self, name: str, x: np.ndarray, ndim: int) -> np.ndarray:
-        a = np.asarray(x)
-        want = (self.rows, self.window_traces)
-        if a.dtype.kind not in "iuf":
-            raise OdomInputError(f"{name}: expected numbers, got dtype {a.dtype}")
-        if a.ndim != ndim or tuple(a.shape[-2:]) != want:
-            lead = "(N, " if ndim == 3 else "("
-            raise OdomInputError(f"{name}: expected shape {lead}{want[0]}, {want[1]}), got {a.shape}")
-        if not np.isfinite(a).all():
-            raise OdomInputError(f"{name}: holds non-finite values")
-        return np.ascontiguousarray(a, dtype=np.float32)
+        return as_windows(name, x, ndim=ndim, shape=(self.rows, self.window_traces), error=OdomInputError)
 
     def estimate(self, prev: np.ndarray, curr: np.ndarray) -> OdomEstimate:
         """One pair: prev, curr ``(R, W)`` -> distance and variance."""

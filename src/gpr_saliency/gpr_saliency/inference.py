@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from gpr_common.arrays import as_windows
 from gpr_saliency.errors import SaliencyInputError
 from gpr_saliency.model import HvsNet
 from gpr_saliency.weights import load_weights
@@ -77,16 +78,7 @@ class SaliencyGate:
     def check(self, name: str, x: np.ndarray, ndim: int) -> np.ndarray:
         """``x`` as contiguous float32 of shape ``(R, W)`` (ndim 2) or ``(N, R, W)`` (ndim 3), or
         SaliencyInputError naming the problem."""
-        a = np.asarray(x)
-        want = (self.rows, self.window_traces)
-        if a.dtype.kind not in "iuf":
-            raise SaliencyInputError(f"{name}: expected numbers, got dtype {a.dtype}")
-        if a.ndim != ndim or tuple(a.shape[-2:]) != want:
-            lead = "(N, " if ndim == 3 else "("
-            raise SaliencyInputError(f"{name}: expected shape {lead}{want[0]}, {want[1]}), got {a.shape}")
-        if not np.isfinite(a).all():
-            raise SaliencyInputError(f"{name}: holds non-finite values")
-        return np.ascontiguousarray(a, dtype=np.float32)
+        return as_windows(name, x, ndim=ndim, shape=(self.rows, self.window_traces), error=SaliencyInputError)
 
     def decide(self, prev: np.ndarray, curr: np.ndarray) -> GateDecision:
         """One pair: prev, curr ``(R, W)`` -> the decision."""
