@@ -23,9 +23,7 @@
 
 from __future__ import annotations
 
-import json
 import math
-import time
 from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +34,7 @@ import torch
 
 from gpr_odom.config import ModelConfig, TrainConfig
 from gpr_odom.dataset import SequencePairs
+from gpr_odom.epochs import EpochRun
 from gpr_odom.errors import DatasetError
 from gpr_odom.model import GprOdomNet, parameter_count
 from gpr_odom.velocity import VarianceModel, fit_variance_model
@@ -205,15 +204,8 @@ def train_odomnet(
     model.set_label_stats(float(ts.target_m[train_idx].mean()), float(ts.target_m[train_idx].std()))
     model.to(device)
     opt = torch.optim.AdamW(model.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
-    if log_path is not None:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-    log = open(log_path, "w") if log_path is not None else None  # noqa: SIM115 - closed below
-    bar = _progress(tcfg.epochs, progress)
-    best = (math.inf, -1, None)
-    history: list[dict[str, float]] = []
-    t_start = time.monotonic()
-    stop_reason = "epochs"
-    try:
+    with EpochRun(model, epochs=tcfg.epochs, patience=tcfg.patience, time_budget_s=tcfg.time_budget_s,
+                  log_path=log_path, on_epoch=on_epoch, progress=progress, desc="train odom") as run:
         for epoch in range(tcfg.epochs):
             model.train()
             order = rng.permutation(train_idx)
@@ -222,8 +214,7 @@ def train_odomnet(
                 b = order[i : i + tcfg.batch_size]
                 if b.size < 2:
                     continue
-                done = max((epoch + i / order.size) / tcfg.epochs,
-                           (time.monotonic() - t_start) / tcfg.time_budget_s)
+                done = max((epoch + i / order.size) / tcfg.epochs, run.elapsed_s / tcfg.time_budget_s)
                 for group in opt.param_groups:
                     group["lr"] = tcfg.lr * _cosine(done)
                 prev, curr = pair_batch(ts, b, device)
@@ -242,7 +233,7 @@ def train_odomnet(
                 loss.backward()
                 opt.step()
                 losses.append(float(loss.detach()))
-                if time.monotonic() - t_start > tcfg.time_budget_s:
+                if run.over_budget():
                     break
             val_rmse = rmse(predict(model, ts, val_idx, device=device), ts.target_m[val_idx])
             row = {
@@ -250,32 +241,12 @@ def train_odomnet(
                 "train_rmse_m": float(np.mean(losses)) if losses else float("nan"),
                 "val_rmse_m": val_rmse,
                 "lr": float(opt.param_groups[0]["lr"]),
-                "elapsed_s": time.monotonic() - t_start,
+                "elapsed_s": run.elapsed_s,
             }
-            history.append(row)
-            if log is not None:
-                log.write(json.dumps(row) + "\n")
-                log.flush()
-            if on_epoch is not None:
-                on_epoch(row)
-            if val_rmse < best[0]:
-                best = (val_rmse, epoch + 1, {k: v.detach().clone() for k, v in model.state_dict().items()})
-            bar.set_postfix(train=f"{row['train_rmse_m'] * 100:.2f}cm", val=f"{val_rmse * 100:.2f}cm",
-                            best=f"{best[0] * 100:.2f}cm@{best[1]}")
-            bar.update(1)
-            if epoch + 1 - best[1] >= tcfg.patience:
-                stop_reason = "early stopping"
+            if run.end_epoch(row, val_rmse, lambda row=row: {
+                "train": f"{row['train_rmse_m'] * 100:.2f}cm", "val": f"{row['val_rmse_m'] * 100:.2f}cm",
+                "best": f"{run.best_score * 100:.2f}cm@{run.best_epoch}"}):
                 break
-            if time.monotonic() - t_start > tcfg.time_budget_s:
-                stop_reason = "time budget"
-                break
-    finally:
-        bar.close()
-        if log is not None:
-            log.close()
-    if best[2] is not None:
-        model.load_state_dict(best[2])
-    model.eval()
     val_pred = predict(model, ts, val_idx, device=device)
     val_blind = predict(model, ts, val_idx, device=device, blind=True)
     variance = {"": fit_variance_model(val_blind, ts.target_m[val_idx])}
@@ -285,12 +256,11 @@ def train_odomnet(
             variance[name] = fit_variance_model(val_pred[sel], ts.target_m[val_idx][sel])
     metrics = _metrics(ts, val_idx, val_pred, val_blind)
     metrics.update(
-        best_epoch=best[1], epochs_run=len(history), stop_reason=stop_reason,
-        train_time_s=round(time.monotonic() - t_start, 1), device=device.type,
+        **run.summary(), device=device.type,
         n_train_pairs=int(train_idx.size), n_val_pairs=int(val_idx.size), parameters=parameter_count(model),
     )
     model.cpu()
-    return TrainResult(model=model, variance_model=variance, history=history, metrics=metrics,
+    return TrainResult(model=model, variance_model=variance, history=run.history, metrics=metrics,
                        val_pred_m=val_pred)
 
 
@@ -313,20 +283,3 @@ def _metrics(ts: TrainingSet, val_idx: np.ndarray, pred: np.ndarray, blind: np.n
     return out
 
 
-class _NoBar:
-    def set_postfix(self, **kw: Any) -> None:
-        pass
-
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc="train odom", unit="epoch")

@@ -22,9 +22,7 @@ for every variant and writes the weights with their manifests.
 
 from __future__ import annotations
 
-import json
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from gpr_odom.epochs import EpochRun
 from gpr_odom.train import pair_batch, pick_device
 from gpr_saliency.config import HvsModelConfig, SaliencyLabelConfig, SaliencyTrainConfig
 from gpr_saliency.errors import LabelError
@@ -345,15 +344,8 @@ def train_hvsnet(
         opt, lambda e: 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(e, tcfg.epochs) / tcfg.epochs))
     )
     labels_t = torch.from_numpy(data.salient.astype(np.float32))
-    if log_path is not None:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-    log = open(log_path, "w") if log_path is not None else None  # noqa: SIM115 - closed below
-    bar = _progress(tcfg.epochs, progress, desc=f"train {mcfg.variant}")
-    best: tuple[float, int, dict[str, torch.Tensor] | None] = (math.inf, -1, None)
-    history: list[dict[str, float]] = []
-    t_start = time.monotonic()
-    stop_reason = "epochs"
-    try:
+    with EpochRun(model, epochs=tcfg.epochs, patience=tcfg.patience, time_budget_s=tcfg.time_budget_s,
+                  log_path=log_path, on_epoch=on_epoch, progress=progress, desc=f"train {mcfg.variant}") as run:
         for epoch in range(tcfg.epochs):
             model.train()
             order = rng.permutation(train_idx)
@@ -375,7 +367,7 @@ def train_hvsnet(
                 loss.backward()
                 opt.step()
                 losses.append(float(loss.detach()))
-                if time.monotonic() - t_start > tcfg.time_budget_s:
+                if run.over_budget():
                     break
             sched.step()
             val_scores = predict_scores(model, data, val_idx, device=device)
@@ -385,56 +377,25 @@ def train_hvsnet(
                 "val_loss": weighted_bce(val_scores, data.salient[val_idx], pos_weight=pos_weight),
                 "val_auc": roc_auc(val_scores, data.salient[val_idx]),
                 "lr": float(opt.param_groups[0]["lr"]),
-                "elapsed_s": time.monotonic() - t_start,
+                "elapsed_s": run.elapsed_s,
             }
-            history.append(row)
-            if log is not None:
-                log.write(json.dumps(row) + "\n")
-                log.flush()
-            if on_epoch is not None:
-                on_epoch(row)
-            if row["val_loss"] < best[0]:
-                best = (
-                    row["val_loss"],
-                    epoch + 1,
-                    {k: v.detach().clone() for k, v in model.state_dict().items()},
-                )
-            bar.set_postfix(
-                loss=f"{row['train_loss']:.3f}",
-                val=f"{row['val_loss']:.3f}",
-                auc=f"{row['val_auc']:.3f}",
-                best=f"{best[0]:.3f}@{best[1]}",
-            )
-            bar.update(1)
-            if epoch + 1 - best[1] >= tcfg.patience:
-                stop_reason = "early stopping"
+            if run.end_epoch(row, row["val_loss"], lambda row=row: {
+                "loss": f"{row['train_loss']:.3f}", "val": f"{row['val_loss']:.3f}", "auc": f"{row['val_auc']:.3f}",
+                "best": f"{run.best_score:.3f}@{run.best_epoch}"}):
                 break
-            if time.monotonic() - t_start > tcfg.time_budget_s:
-                stop_reason = "time budget"
-                break
-    finally:
-        bar.close()
-        if log is not None:
-            log.close()
-    if best[2] is not None:
-        model.load_state_dict(best[2])
-    model.eval()
     val_scores = predict_scores(model, data, val_idx, device=device)
     metrics: dict[str, Any] = {
         "val_loss": weighted_bce(val_scores, data.salient[val_idx], pos_weight=pos_weight),
         "val_auc": roc_auc(val_scores, data.salient[val_idx]),
         "pos_weight": pos_weight,
-        "best_epoch": best[1],
-        "epochs_run": len(history),
-        "stop_reason": stop_reason,
-        "train_time_s": round(time.monotonic() - t_start, 1),
+        **run.summary(),
         "device": device.type,
         "n_train_pairs": int(train_idx.size),
         "n_val_pairs": int(val_idx.size),
         "parameters": parameter_count(model),
     }
     model.cpu()
-    return HvsTrainResult(model=model, history=history, metrics=metrics, val_scores=val_scores)
+    return HvsTrainResult(model=model, history=run.history, metrics=metrics, val_scores=val_scores)
 
 
 # --- the decision threshold -------------------------------------------------------------------------
@@ -523,20 +484,3 @@ def choose_threshold(
     )
 
 
-class _NoBar:
-    def set_postfix(self, **kw: Any) -> None:
-        pass
-
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress(total: int, enabled: bool, *, desc: str):
-    if not enabled:
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="epoch")
