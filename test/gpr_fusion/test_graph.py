@@ -186,12 +186,38 @@ def test_gpr_corrects_a_wheel_scale_error_and_use_gpr_false_ignores_it(synth):
 
 def test_a_keyframe_comes_every_n_imu_samples(synth):
     motion = synth.synthesize(synth.STRAIGHT[:2])
-    estimator = FusionEstimator(FusionConfig(keyframe_imu_samples=10, init_imu_samples=50))
+    estimator = FusionEstimator(FusionConfig(keyframe_imu_samples=10, init_imu_samples=50, init_max_imu_samples=50))
     updates = list(synth.feed(estimator, motion))
     indices = [i for i, _ in updates]
     assert indices[0] == 49
     assert set(np.diff(indices)) == {10}
     assert {u.stats.reason for _, u in updates[1:]} == {"imu_count"}
+
+
+def test_the_start_up_window_grows_while_the_wheel_stands_and_ends_at_its_last_standstill_reading(synth):
+    motion = synth.synthesize(synth.STRAIGHT[:2])  # 1 s standing (200 samples), then accelerating
+    estimator = FusionEstimator(FusionConfig(keyframe_imu_samples=10, init_imu_samples=50))
+    updates = list(synth.feed(estimator, motion))  # a wheel reading every 4th sample, before its IMU
+    first_index, first = updates[0]
+    assert first_index == 204  # the first wheel reading of motion closes the window ...
+    assert first.estimate.t_ns == motion.t_ns[200]  # ... which ends at the last standstill reading
+    assert first.stats.imu_samples == 201
+    # the samples after it are the first interval's: the next keyframe is 10 samples after 200
+    assert updates[1][0] == 210
+
+
+def test_without_a_wheel_encoder_the_start_up_window_has_its_minimum_length(synth):
+    motion = synth.synthesize(synth.STRAIGHT[:2])
+    estimator = FusionEstimator(FusionConfig(keyframe_imu_samples=10, init_imu_samples=50))
+    updates = list(synth.feed(estimator, motion, wheel_every=0))
+    assert updates[0][0] == 49
+
+
+def test_the_start_up_window_stops_growing_at_its_maximum(synth):
+    motion = synth.synthesize([(5.0, 0.0, 0.0)])
+    estimator = FusionEstimator(FusionConfig(keyframe_imu_samples=10, init_imu_samples=50, init_max_imu_samples=300))
+    updates = list(synth.feed(estimator, motion))
+    assert updates[0][0] == 299
 
 
 def test_the_timer_makes_keyframes_through_an_imu_dropout_and_tracking_survives_it(synth, motions):

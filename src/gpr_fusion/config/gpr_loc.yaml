@@ -205,6 +205,10 @@ gpr_fusion:
     gpr_max_pending: 200
     # IMU samples averaged for gravity alignment (and the gyro bias) [samples]; range 1..100000; default 200
     init_imu_samples: 200
+    # while the wheel encoder reads standstill, the start-up window grows up to this many IMU samples (a longer gyro-bias average); it closes at the first wheel motion [samples]; range 1..1000000; default 2000
+    init_max_imu_samples: 2000
+    # wheel speed at or below which the cart counts as standing during start-up [m/s]; range 0.0..1.0; default 0.005
+    init_still_speed_mps: 0.005
     # per-axis accel std below which the start-up window counts as static [m/s^2]; range 0.0..10.0; default 0.4
     init_static_accel_std_mps2: 0.4
     # per-axis gyro std below which the start-up window counts as static [rad/s]; range 0.0..10.0; default 0.1

@@ -135,6 +135,14 @@ class FusionConfig(Config):
         200, "IMU samples averaged for gravity alignment (and the gyro bias)", unit="samples",
         lo=1, hi=100000,
     )
+    init_max_imu_samples: int = param(
+        2000, "while the wheel encoder reads standstill, the start-up window grows up to this many IMU samples "
+        "(a longer gyro-bias average); it closes at the first wheel motion", unit="samples", lo=1, hi=1000000,
+    )
+    init_still_speed_mps: float = param(
+        0.005, "wheel speed at or below which the cart counts as standing during start-up", unit="m/s",
+        lo=0.0, hi=1.0,
+    )
     init_static_accel_std_mps2: float = param(
         0.4, "per-axis accel std below which the start-up window counts as static", unit="m/s^2",
         lo=0.0, hi=10.0,
@@ -177,6 +185,11 @@ class FusionConfig(Config):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.init_max_imu_samples < self.init_imu_samples:
+            raise ConfigError(
+                f"{self.component}: init_max_imu_samples ({self.init_max_imu_samples}) must be at least "
+                f"init_imu_samples ({self.init_imu_samples})"
+            )
         if self.max_keyframe_gap_s + self.marginalize_block_s >= self.smoother_lag_s:
             raise ConfigError(
                 f"{self.component}: max_keyframe_gap_s + marginalize_block_s "

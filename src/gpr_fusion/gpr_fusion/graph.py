@@ -198,9 +198,12 @@ class FusionEstimator:
         self._counters["imu_accepted"] += 1
         if self._phase == INIT:
             self._init_samples.append((t_ns, accel, gyro))
-            if len(self._init_samples) >= self.config.init_imu_samples:
+            if len(self._init_samples) >= self.config.init_imu_samples and not self._standing_still(t_ns):
                 return self._initialize()
             return None
+        return self._add_running_imu(t_ns, accel, gyro)
+
+    def _add_running_imu(self, t_ns: int, accel: np.ndarray, gyro: np.ndarray) -> Update | None:
         if t_ns <= self._interval.t_start_ns:
             self._counters["imu_late"] += 1
             return None
@@ -223,6 +226,8 @@ class FusionEstimator:
         self._counters["wheel_accepted"] += 1
         self._last_wheel = (t_ns, v)
         if self._phase == INIT:
+            if abs(v) <= self.config.init_still_speed_mps:
+                self._init_still_ns = t_ns
             return False
         if t_ns <= self._state.t_ns:
             self._counters["wheel_late"] += 1
@@ -352,6 +357,7 @@ class FusionEstimator:
         c = self.config
         self._phase = INIT
         self._init_samples: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self._init_still_ns: int | None = None  # the last wheel reading of standstill during start-up
         self._smoother: gtsam.IncrementalFixedLagSmoother | None = None
         # (t_ns, index, smoother stamp) of the keyframes still in the smoother, oldest first
         self._window: list[tuple[int, int, float]] = []
@@ -377,7 +383,38 @@ class FusionEstimator:
         gate.accept(t_ns)
         return True
 
+    def _standing_still(self, t_ns: int) -> bool:
+        """Whether the start-up window may grow: room left and a recent wheel reading of standstill.
+
+        Without a wheel encoder (or with a stale one) the window closes at `init_imu_samples`.
+        """
+        c = self.config
+        if len(self._init_samples) >= c.init_max_imu_samples or self._last_wheel is None:
+            return False
+        t_wheel_ns, v_mps = self._last_wheel
+        return abs(t_ns - t_wheel_ns) <= _WHEEL_FOR_INIT_NS and abs(v_mps) <= c.init_still_speed_mps
+
     def _initialize(self) -> Update | None:
+        """The first keyframe from the start-up window.
+
+        When the window closes because the wheel started turning, the samples after its last
+        standstill reading are motion: they are kept out of the gravity and gyro-bias averages
+        and go into the first interval instead (if the window stays long enough without them).
+        """
+        c = self.config
+        samples, moving = self._init_samples, []
+        still_ns = self._init_still_ns
+        if still_ns is not None and self._last_wheel is not None and self._last_wheel[0] > still_ns:
+            n_keep = sum(1 for s in samples if s[0] <= still_ns)
+            if n_keep >= c.init_imu_samples and len(samples) - n_keep < c.keyframe_imu_samples:
+                samples, moving = samples[:n_keep], samples[n_keep:]
+        self._init_samples = samples
+        update = self._initialize_from_window()
+        for t_ns, accel, gyro in moving:
+            self._add_running_imu(t_ns, accel, gyro)  # fewer than a keyframe's worth: no update here
+        return update
+
+    def _initialize_from_window(self) -> Update | None:
         c = self.config
         t_perf = (time.perf_counter(), time.process_time())
         stamps = [s[0] for s in self._init_samples]
