@@ -179,6 +179,30 @@ def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dic
     return out
 
 
+def classifier_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int | None]]]:  # noqa: ANN001
+    """Each gate's precision and recall per site and overall against the test pairs' labels
+    (`gpr_saliency.labels.odom_error_labels` with the default `max_error_m`, on the odometry model
+    evaluated here): ``{gate: {group: {"precision", "recall", "n_pairs", "salient_fraction"}}}``."""
+    from gpr_saliency.config import SaliencyLabelConfig
+    from gpr_saliency.evaluation import classifier_scores
+    from gpr_saliency.labels import odom_error_labels
+
+    if not results:
+        return {}
+    d = _pooled(results)
+    mask = d["valid"] & np.isfinite(d["est"])
+    if not mask.any():
+        return {}
+    labels, _ = odom_error_labels(np.abs(d["est"]), d["true"], mask, max_error_m=SaliencyLabelConfig().max_error_m)
+    out: dict[str, dict[str, dict[str, float | int | None]]] = {}
+    for gate in (k[5:] for k in d if k.startswith("gate_")):
+        scores = classifier_scores(labels, d[f"gate_{gate}"], d["site"], mask=mask)
+        out[gate] = {group: {"precision": _num(sc.precision, 4), "recall": _num(sc.recall, 4), "n_pairs": sc.n_pairs,
+                             "salient_fraction": _num((sc.tp + sc.fn) / sc.n_pairs, 4) if sc.n_pairs else None}
+                     for group, sc in scores.items()}
+    return out
+
+
 def ordering(weighted: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, bool | None]]:
     """Per group: intermittent < continuous, continuous < IMU+WE, and both (None where a number is missing)."""
     out = {}
@@ -216,6 +240,7 @@ def build_results(
         "ordering": ordering(weighted),
         "displacement_rmse_cm": displacement_table(results),
         "odometry_bias_pct": bias_table(results, gate_variant=gate),
+        "classifier": classifier_table(results),
         "timing": dict(timing or {}),
     }
 
@@ -328,49 +353,95 @@ def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def classifier_markdown(doc: Mapping[str, Any]) -> str:
+    """Precision / recall of every gate per site and overall (empty without gates)."""
+    table = doc.get("classifier", {})
+    if not table:
+        return ""
+    gates = [g for g in GATE_VARIANTS if g in table]
+    groups = list(table[gates[0]])
+    lines = ["| gate | " + " | ".join(f"{g} P / R" for g in groups) + " |", "|---|" + "---:|" * len(groups)]
+    for gate in gates:
+        cells = [f"{_f(table[gate][g]['precision'], 2)} / {_f(table[gate][g]['recall'], 2)}" for g in groups]
+        lines.append(f"| {gate.upper()} | " + " | ".join(cells) + " |")
+    share = " | ".join(_f(None if (f := table[gates[0]][g]["salient_fraction"]) is None else 100 * f, 0) + " %"
+                       for g in groups)
+    lines.append(f"| (salient by the label rule) | {share} |")
+    return "\n".join(lines)
+
+
+def bias_markdown(doc: Mapping[str, Any]) -> str:
+    """Mean |per-sequence scale bias| of GPR (salient and all pairs) and of the wheel encoder."""
+    lines = ["| group | GPR, salient pairs | GPR, all pairs | wheel encoder |", "|---|---:|---:|---:|"]
+    lines += [f"| {g} | {_f(b.get('gpr'), 2)} | {_f(b.get('gpr_all_pairs'), 2)} | {_f(b.get('wheel_encoder'), 2)} |"
+              for g, b in doc.get("odometry_bias_pct", {}).items()]
+    return "\n".join(lines)
+
+
+def online_markdown(doc: Mapping[str, Any]) -> str:
+    """The online check's table (empty without one)."""
+    online = doc.get("online")
+    if not online:
+        return ""
+    lines = ["| sequence | mode | replay rate | ATE online [m] | ATE offline [m] | difference | within 5 % |",
+             "|---|---|---:|---:|---:|---:|---|"]
+    for o in online:
+        if o.get("error"):
+            lines.append(f"| {o['sequence']} | {o['mode']} | {o.get('rate', 1):g}x | failed: {o['error']} | | | no |")
+            continue
+        diff = o.get("relative_difference")
+        lines.append(f"| {o['sequence']} | {o['mode']} | {o['rate']:g}x | {_f(o.get('ate_m_online'))} | "
+                     f"{_f(o.get('ate_m_offline'))} | {_f(None if diff is None else 100 * diff, 1)} % | "
+                     f"{'yes' if o.get('within_5pct') else 'no'} |")
+    return "\n".join(lines)
+
+
+def timing_line(doc: Mapping[str, Any]) -> str:
+    timing = doc.get("timing", {})
+    if timing.get("real_time_factor") is None:
+        return ""
+    return (f"Offline pipeline: {timing.get('data_s', 0):.0f} s of data in {timing.get('wall_s', 0):.1f} s "
+            f"({timing['real_time_factor']:.1f}x real time, {timing.get('jobs', 1)} worker(s)"
+            + (f"; {timing['real_time_factor_per_core']:.1f}x per core of CPU time)."
+               if timing.get("real_time_factor_per_core") else ")."))
+
+
+def _data_note(doc: Mapping[str, Any]) -> str:
+    data = doc.get("data", {})
+    return (f"Data: {len(doc.get('sequences', []))} sequences ({data.get('source', 'folders')}). "
+            + ("**These are synthetic CMU-GPR sequences from the project's generator, not the real CMU-GPR data set "
+               "the paper used: the paper's columns are there for orientation, not for a like-for-like comparison.**"
+               if data.get("synthetic", True) else "**The paper's columns come from its own runs on CMU-GPR.**"))
+
+
+def _section(title: str, *body: str) -> list[str]:
+    return [title, "", *[b + "\n" for b in body if b]]
+
+
 def render_markdown(doc: Mapping[str, Any]) -> str:
     """The report: data, Table I, Table II (smoothed and as published), ordering, bias, per sequence."""
-    data = doc.get("data", {})
     models = doc.get("models", {})
     lines = [
         "# gpr-loc evaluation",
         "",
-        f"Data: {len(doc.get('sequences', []))} sequences ({data.get('source', 'folders')}). "
-        + ("**These are synthetic CMU-GPR sequences from the project's generator, not the real CMU-GPR data set "
-           "the paper used: the paper's columns are there for orientation, not for a like-for-like comparison.**"
-           if data.get("synthetic", True) else "**The paper's columns come from its own runs on CMU-GPR.**"),
+        _data_note(doc),
         "",
         "Models: " + (", ".join(f"{k} `{v}`" for k, v in models.get("ids", {}).items()) or "none (IMU+WE only)")
         + (f"; gate thresholds {models.get('thresholds')}" if models.get("thresholds") else "") + ".",
         "",
-        "## Table I: RMSE of displacement estimation [cm]",
-        "",
-        "Signed displacement between the two window stamps of every labelled pair against the total station; "
-        "a gate's row is over the pairs it keeps (in brackets: the fraction kept).",
-        "",
-        table_one_markdown(doc),
-        "",
-        "## Table II: Weighted-ATE [m]",
-        "",
-        "ATE per trajectory after SE(3) alignment to the total-station track (final smoothed trajectory), weighted "
-        "by trajectory length (paper eq. 7).",
-        "",
-        table_two_markdown(doc, "weighted_ate_m"),
-        "",
-        "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
-        "",
-        table_two_markdown(doc, "weighted_ate_causal_m"),
-        "",
-        "## Does intermittent < continuous < IMU+WE hold?",
-        "",
-        *[p + "\n" for p in ordering_paragraphs(doc)],
-        "## Odometry scale bias [%] (mean |per-sequence bias|)",
-        "",
-        "| group | GPR, salient pairs | GPR, all pairs | wheel encoder |",
-        "|---|---:|---:|---:|",
-        *[f"| {g} | {_f(b.get('gpr'), 2)} | {_f(b.get('gpr_all_pairs'), 2)} | {_f(b.get('wheel_encoder'), 2)} |"
-          for g, b in doc.get("odometry_bias_pct", {}).items()],
-        "",
+        *_section("## Table I: RMSE of displacement estimation [cm]",
+                  "Signed displacement between the two window stamps of every labelled pair against the total "
+                  "station; a gate's row is over the pairs it keeps (in brackets: the fraction kept).",
+                  table_one_markdown(doc)),
+        *_section("## The gates against the test labels: precision / recall", classifier_markdown(doc)),
+        *_section("## Table II: Weighted-ATE [m]",
+                  "ATE per trajectory after SE(3) alignment to the total-station track (final smoothed trajectory), "
+                  "weighted by trajectory length (paper eq. 7).",
+                  table_two_markdown(doc, "weighted_ate_m"),
+                  "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
+                  table_two_markdown(doc, "weighted_ate_causal_m")),
+        *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
+        *_section("## Odometry scale bias [%] (mean |per-sequence bias|)", bias_markdown(doc)),
         "## Per sequence: ATE [m] (smoothed / as published)",
         "",
         "| sequence | site | length [m] | " + " | ".join(MODES) + " | GPR factors used (cont. / int.) |",
@@ -381,23 +452,38 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
         used = e.get("gpr_used", {})
         lines.append(f"| {e['name']} | {e['site']} | {_f(e['length_m'], 1)} | {ates} | "
                      f"{used.get('continuous', 'n/a')} / {used.get('intermittent', 'n/a')} |")
-    online = doc.get("online")
-    if online:
+    if doc.get("online"):
         lines += ["", "## Online check: the node graph vs the offline pipeline (published trajectory)", "",
-                  "| sequence | mode | replay rate | ATE online [m] | ATE offline [m] | difference | within 5 % |",
-                  "|---|---|---:|---:|---:|---:|---|"]
-        for o in online:
-            diff = o.get("relative_difference")
-            lines.append(f"| {o['sequence']} | {o['mode']} | {o['rate']:g}x | {_f(o.get('ate_m_online'))} | "
-                         f"{_f(o.get('ate_m_offline'))} | {_f(None if diff is None else 100 * diff, 1)} % | "
-                         f"{'yes' if o.get('within_5pct') else 'no'} |")
-    timing = doc.get("timing", {})
-    if timing.get("real_time_factor") is not None:
-        lines += ["", f"Offline pipeline: {timing.get('data_s', 0):.0f} s of data in {timing.get('wall_s', 0):.1f} s "
-                  f"({timing['real_time_factor']:.1f}x real time, {timing.get('jobs', 1)} worker(s)"
-                  + (f"; {timing['real_time_factor_per_core']:.1f}x per core of CPU time)."
-                     if timing.get("real_time_factor_per_core") else ").")]
+                  online_markdown(doc)]
+    if timing_line(doc):
+        lines += ["", timing_line(doc)]
     plots = doc.get("plots")
     if plots:
         lines += ["", "Plots: " + ", ".join(f"`{p}`" for p in plots)]
     return "\n".join(lines) + "\n"
+
+
+def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None = None) -> str:
+    """The README's results section (between its markers): what `command` measured, Tables I and II,
+    the gates' precision/recall, the ordering, the bias table, the online check, one trajectory plot."""
+    lines = [
+        f"Written by `{command}` from its `results.json`; do not edit by hand. {_data_note(doc)}",
+        "",
+        *_section("**Table I: RMSE of displacement per pair [cm]** (in brackets: the fraction of pairs a gate keeps)",
+                  table_one_markdown(doc)),
+        *_section("**The gates against the test labels** (precision / recall; label: OdomNet's error below the "
+                  "saliency label threshold)", classifier_markdown(doc)),
+        *_section("**Table II: Weighted-ATE [m]** (final smoothed trajectory)", table_two_markdown(doc)),
+        *_section("**As published at each update** (what `/odometry` carries)",
+                  table_two_markdown(doc, "weighted_ate_causal_m")),
+        *_section("**Does intermittent < continuous < IMU+WE hold?**", *ordering_paragraphs(doc)),
+        *_section("**Odometry scale bias [%]** (mean |per-sequence bias|)", bias_markdown(doc)),
+    ]
+    if doc.get("online"):
+        lines += _section("**Online check** (the launched node graph replaying the bag vs the offline pipeline)",
+                          online_markdown(doc))
+    if timing_line(doc):
+        lines += [timing_line(doc), ""]
+    if image:
+        lines += [f"![trajectories of the three modes against the total station]({image})", ""]
+    return "\n".join(lines).rstrip() + "\n"

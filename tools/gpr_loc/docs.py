@@ -43,12 +43,18 @@ def render_parameter_tables() -> str:
     return "\n".join([*out, "", END])
 
 
+def replace_block(text: str, begin: str, end: str, block: str) -> str:
+    """`text` with everything from the line `begin` to `end` (both included) replaced by `block`,
+    which starts with `begin` and ends with `end`; ValueError when the markers are missing."""
+    head, sep, rest = text.partition(begin)
+    if not sep or end not in rest:
+        raise ValueError(f"no generated block {begin!r} ... {end!r}")
+    return head + block + rest.split(end, 1)[1]
+
+
 def update_readme(text: str) -> str:
     """The README text with the generated block replaced."""
-    head, sep, rest = text.partition(BEGIN)
-    if not sep or END not in rest:
-        raise ValueError("README has no parameters block markers")
-    return head + render_parameter_tables() + rest.split(END, 1)[1]
+    return replace_block(text, BEGIN, END, render_parameter_tables())
 
 
 def main(argv: list[str] | None = None) -> int:

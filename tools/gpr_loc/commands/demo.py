@@ -1,9 +1,11 @@
 """`gpr-loc demo`: the main job of `make demo`.
 
-Until the evaluation lands it is the node graph on one short generated sequence: simulate it
-(CMU-GPR CSVs), convert it to a bag, replay the bag through `gpr-loc launch` with a recorder
-attached, then print what each stage published and the ATE of /odometry against the total
-station.
+The public test split (generated into data/benchmark when missing) through the offline
+pipeline in the three modes, then one of its sequences replayed through the launched node
+graph in every mode (the online check), then Table II printed and the README's results
+section rewritten from the same results.json. It is `gpr-loc evaluate` with these choices:
+
+    gpr-loc evaluate --online --online-select SEQUENCE --online-rate RATE --readme README.md
 """
 
 from __future__ import annotations
@@ -11,59 +13,47 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
+from gpr_loc.commands import evaluate
 
-from bag_convert.convert import convert_sequence, default_bag_path
-from bag_convert.replay import bag_topics, open_bag
-from bag_convert.tum import topic_poses
-from gpr_loc.online import run_online
-from gpr_sim import SimConfig, sequence_name, simulate_to
-
-STAGES = ("/gpr/bscan_pair", "/gpr/saliency", "/gpr/velocity", "/odometry", "/ground_truth/position")
+#: The test sequence the online check replays: nsh_h, the first test seed.
+ONLINE_SITE, ONLINE_SEED = "nsh_h", 901
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=Path("results/demo"), help="work folder (default results/demo)")
-    parser.add_argument("--site", default="nsh_h", choices=("gates_g", "nsh_b", "nsh_h"))
-    parser.add_argument("--seed", type=int, default=901, help="generator seed (default: a test seed)")
-    parser.add_argument("--duration", type=float, default=60.0, metavar="S", help="sequence length (default 60 s)")
-    parser.add_argument("--rate", type=float, default=2.0, help="replay speed (default 2x)")
+    parser.description = (
+        "Reproduce the paper's tables on the public test split (offline, all three modes), replay one test "
+        "sequence through the node graph in every mode (online check), print Table II and rewrite the README's "
+        "results section. About 10 minutes on 2 cores."
+    )
+    parser.add_argument("--out", type=Path, default=evaluate.DEFAULT_OUT,
+                        help=f"results folder (default {evaluate.DEFAULT_OUT})")
+    parser.add_argument("--data-dir", type=Path, default=evaluate.DEFAULT_DATA_DIR,
+                        help=f"where the test split is, generated when missing (default {evaluate.DEFAULT_DATA_DIR})")
+    parser.add_argument("--online-rate", type=float, default=2.0,
+                        help="replay speed of the online check (default 2)")
+    parser.add_argument("--readme", type=Path, default=Path("README.md"),
+                        help="README whose results block is rewritten (default README.md)")
+    parser.add_argument("--no-readme", action="store_true", help="leave the README alone")
 
 
-def position_ate_m(est_t_ns: np.ndarray, est_p: np.ndarray, gt_t_ns: np.ndarray, gt_p: np.ndarray) -> float:
-    """RMSE of position after a rigid (SE(3), no scale) Umeyama alignment, ground truth matched by time."""
-    from evo.core.geometry import umeyama_alignment
+def online_sequence_name() -> str:
+    """Folder name of the online-checked test sequence."""
+    from gpr_sim.benchmark import load_benchmark
+    from gpr_sim.sequence import sequence_name
 
-    inside = (gt_t_ns >= est_t_ns[0]) & (gt_t_ns <= est_t_ns[-1])
-    gt_t, gt = gt_t_ns[inside], gt_p[inside]
-    est = np.stack([np.interp(gt_t, est_t_ns, est_p[:, i]) for i in range(3)], axis=1)
-    rot, trans, _ = umeyama_alignment(est.T, gt.T, with_scale=False)
-    aligned = (rot @ est.T).T + trans
-    return float(np.sqrt(np.mean(np.sum((aligned - gt) ** 2, axis=1))))
+    for entry in load_benchmark().select(split="test", site=ONLINE_SITE):
+        if entry.seed == ONLINE_SEED:
+            return sequence_name(entry.config())
+    raise SystemExit(f"gpr-loc demo: the benchmark has no {ONLINE_SITE} test sequence of seed {ONLINE_SEED}")
 
 
 def main(args: argparse.Namespace) -> int:
-    data = args.out / "data"
-    seq_dir = data / sequence_name(SimConfig(site=args.site, seed=args.seed, duration_s=args.duration))
-    if not seq_dir.is_dir():
-        print(f"simulating {args.duration:g} s of {args.site} (seed {args.seed}) ...")
-        seq_dir = simulate_to(data, SimConfig(site=args.site, seed=args.seed, duration_s=args.duration),
-                              progress=True)
-    bag = default_bag_path(seq_dir)
-    if not bag.exists():
-        print("\n".join(convert_sequence(seq_dir, bag).lines()))
-    print(f"replaying {bag.name} at {args.rate:g}x through the node graph ...")
-    run = run_online(bag, args.out / "online", rate=args.rate)
-    reader = open_bag(run.record_bag)
-    counts = {t.name: t.count for t in bag_topics(reader)}
-    reader.close()
-    print("\npublished during the replay:")
-    for topic in STAGES:
-        print(f"  {topic:<24} {counts.get(topic, 0):>7}")
-    if counts.get("/odometry") and counts.get("/ground_truth/position"):
-        est = topic_poses(run.record_bag, "/odometry")
-        gt = topic_poses(run.record_bag, "/ground_truth/position")
-        ate_m = position_ate_m(est[0], est[1], gt[0], gt[1])
-        print(f"\nATE of /odometry vs the total station (SE(3)-aligned): {ate_m:.3f} m")
-    print(f"\nrecorded bag: {run.record_bag}\nnode logs:    {run.log_dir}")
-    return 0
+    parser = argparse.ArgumentParser(prog="gpr-loc evaluate")
+    evaluate.add_arguments(parser)
+    argv = ["--out", str(args.out), "--data-dir", str(args.data_dir), "--online",
+            "--online-select", online_sequence_name(), "--online-rate", str(args.online_rate)]
+    if not args.no_readme:
+        argv += ["--readme", str(args.readme)]
+    eval_args = parser.parse_args(argv)
+    eval_args.readme_command = "make demo"
+    return evaluate.main(eval_args)

@@ -58,7 +58,9 @@ def test_evaluate_writes_results_report_and_plots_for_one_sequence(inputs, tmp_p
         "nsh_b", "overall"}
     assert doc["timing"]["real_time_factor"] > 0 and doc["data"]["synthetic"] is True
     report = (out / "report.md").read_text()
-    assert "## Table I" in report and "## Table II" in report
+    assert "## Table I" in report and "## Table II" in report and "precision / recall" in report
+    for gate in ("hvs", "hv", "hs", "vs"):
+        assert set(doc["classifier"][gate]) == {"nsh_b", "overall"}
     names = {p.name for p in (out / "plots").glob("*.png")}
     assert {f"trajectory_{folder.name}.png", f"ate_{folder.name}.png", f"pairs_{folder.name}.png",
             "weighted_ate.png"} <= names
@@ -76,3 +78,31 @@ def test_evaluate_without_weights_runs_imu_we_and_says_what_it_skipped(inputs, t
     assert isinstance(seq["ate_m"]["imu_we"], float)
     assert seq["ate_m"]["continuous"] is None and seq["ate_m"]["intermittent"] is None
     assert seq["skipped_modes"] == {"continuous": "no GPR-OdomNet weights"}
+
+
+def test_evaluate_rewrites_only_the_readme_results_block_and_copies_a_trajectory_plot(inputs, tmp_path: Path):
+    folder, odom, gates = inputs
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# title\n\nbefore\n\n{evaluate.README_BEGIN}\nold numbers\n{evaluate.README_END}\n\nafter\n")
+    out = tmp_path / "eval"
+    assert run([str(folder), "--out", str(out), "--odom-weights", str(odom), "--saliency-weights-dir", str(gates),
+                "--jobs", "1", "--no-progress", "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert text.startswith("# title\n\nbefore\n\n") and text.endswith(f"{evaluate.README_END}\n\nafter\n")
+    assert "old numbers" not in text
+    doc = json.loads((out / "results.json").read_text())
+    assert f"{doc['weighted_ate_m']['overall']['imu_we']:.3f}" in text
+    assert "**Table I" in text and "**Table II" in text and "](docs/img/trajectory.png)" in text
+    assert (tmp_path / "docs/img/trajectory.png").read_bytes() == (
+        out / "plots" / f"trajectory_{folder.name}.png").read_bytes()
+
+
+def test_evaluate_refuses_a_readme_without_the_results_block(inputs, tmp_path: Path):
+    from gpr_eval.errors import ResultsError
+
+    folder, odom, gates = inputs
+    readme = tmp_path / "README.md"
+    readme.write_text("# nothing generated here\n")
+    with pytest.raises(ResultsError, match="no results block"):
+        run([str(folder), "--out", str(tmp_path / "e"), "--modes", "imu_we", "--no-plots", "--no-progress",
+             "--odom-weights", str(odom), "--saliency-weights-dir", str(gates), "--readme", str(readme)])
