@@ -11,7 +11,7 @@ PKGS   := src/gpr_common src/gpr_preproc src/gpr_saliency src/gpr_odom src/gpr_f
 MSGS   := $(wildcard src/gpr_msgs/msg/*.msg src/vendor/*/msg/*.msg src/gpr_msgs/CMakeLists.txt src/gpr_msgs/package.xml src/vendor/*/CMakeLists.txt)
 PYTEST_ARGS ?=
 
-.PHONY: setup test demo train lint clean
+.PHONY: setup test demo train reliability lint clean
 .DEFAULT_GOAL := test
 
 setup: $(VENV)/.stamp-packages
@@ -45,6 +45,12 @@ demo: setup
 train: setup
 	$(VENV)/bin/gpr-loc train odom
 	$(VENV)/bin/gpr-loc train saliency
+
+# The reliability suite (also part of `make test`), recorded: what was tried, how often, what survived,
+# rendered into the README's reliability table.
+reliability: setup
+	@GPR_LOC_RELIABILITY_JSON=results/reliability/summary.json $(PY) -m pytest test/reliability $(PYTEST_ARGS); \
+	  rc=$$?; $(PY) -m gpr_loc.reliability README.md || rc=1; exit $$rc
 
 lint: setup
 	$(VENV)/bin/python -m ruff check src tools test bench
