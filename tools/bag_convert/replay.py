@@ -47,7 +47,8 @@ def open_bag(path: Path) -> AnyReader:
     try:
         reader.open()
     except Exception as exc:  # rosbags raises several unrelated types for broken bags
-        raise DataError(f"{path}: not a readable rosbag2 bag ({exc})") from None
+        lines = str(exc).strip().splitlines() or [type(exc).__name__]
+        raise DataError(f"{path}: not a readable rosbag2 bag ({lines[0].rstrip(':')})") from None
     return reader
 
 

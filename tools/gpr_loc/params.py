@@ -16,7 +16,7 @@ from gpr_common.errors import ConfigError
 from gpr_loc.graph import BY_NAME, GRAPH, NodeSpec
 
 #: Parameters rclpy itself understands; allowed in every node's section.
-ROS_PARAMETERS = ("use_sim_time", "diagnostics_period_s")
+ROS_PARAMETERS = ("use_sim_time", "diagnostics_period_s", "max_stamp_future_s")
 
 _HEADER = """\
 # gpr-loc parameters: one section per node, ROS 2 --params-file format.

@@ -106,11 +106,12 @@ def read_manifest(path: Path | str, fmt: WeightsFormat) -> dict[str, Any]:
         raise fmt.error(f"{mpath}: manifest is not valid JSON ({first_line(exc)})") from None
     if not isinstance(doc, dict):
         raise fmt.error(f"{mpath}: manifest must be a JSON object")
+    if "format" in doc and doc["format"] != fmt.tag:  # before the keys: another model's file lacks ours
+        raise fmt.error(f"{mpath}: manifest format {doc['format']!r}, expected {fmt.tag!r} "
+                        f"(weights of another model, not {fmt.model_name})")
     missing = [k for k in fmt.required_keys if k not in doc]
     if missing:
         raise fmt.error(f"{mpath}: manifest lacks {', '.join(missing)}")
-    if doc["format"] != fmt.tag:
-        raise fmt.error(f"{mpath}: manifest format {doc['format']!r}, expected {fmt.tag!r}")
     return doc
 
 

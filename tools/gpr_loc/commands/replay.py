@@ -32,11 +32,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="give up waiting for subscribers after S seconds (exit 2)")
 
 
+def _check_wait_topics(bag: Path, topics: list[str]) -> None:
+    """Before any ROS set-up: a --wait-for topic the bag lacks is an error that names the bag."""
+    if not topics:
+        return
+    from bag_convert.errors import DataError
+    from bag_convert.replay import bag_topics, open_bag
+
+    reader = open_bag(bag)
+    try:
+        have = [t.name for t in bag_topics(reader)]
+    finally:
+        reader.close()
+    missing = [t for t in topics if t not in have]
+    if missing:
+        raise DataError(f"{bag}: no {', '.join(missing)} in the bag to --wait-for "
+                        f"(it has {', '.join(have) or 'no topics'})")
+
+
 def main(args: argparse.Namespace) -> int:
     from bag_convert.ros.replayer import ReplayOptions, replay
 
     if args.rate <= 0:
         raise ConfigError(f"--rate {args.rate}: must be positive")
+    _check_wait_topics(args.bag, [topic for topic, _ in args.wait_for])
     counts = replay(args.bag, ReplayOptions(rate=args.rate, start_s=args.start, loop=args.loop,
                                             wait_for=tuple(args.wait_for), wait_timeout_s=args.wait_timeout))
     for topic, n in sorted(counts.items()):

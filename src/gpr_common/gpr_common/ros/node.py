@@ -2,27 +2,37 @@
 
 It declares the node's ROS parameters from the component's frozen config (description, unit,
 range and default all come from the config's `param()` fields), builds the validated config,
-counts what comes in and what is dropped, and publishes those counts on /diagnostics.
+counts what comes in and what is dropped, and publishes those counts on /diagnostics. It also
+checks header stamps for the nodes (`stamp_problem`: unset, or further than `max_stamp_future_s`
+ahead of the node's clock).
 """
 
 from __future__ import annotations
 
+import sys
 import time
+from collections.abc import Callable
 from typing import Any, Generic, TypeVar
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
+from rclpy.subscription import Subscription
 from std_msgs.msg import Header
 
 from gpr_common.config import Config, ParamSpec
 from gpr_common.counters import InputCounters
 from gpr_common.ros.qos import RELIABLE_QOS
+from gpr_common.ros.runner import params_files
+from gpr_common.stamps import stamp_problem
 
 C = TypeVar("C", bound=Config)
 
 #: Parameters every node has that are not part of a component config.
-_ROS_PARAMETERS = {"use_sim_time", "diagnostics_period_s"}
+_ROS_PARAMETERS = {"use_sim_time", "diagnostics_period_s", "max_stamp_future_s"}
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -54,7 +64,8 @@ class GprNode(Node, Generic[C]):
     """A node configured by one frozen config class, with input counters on /diagnostics.
 
     Subclasses call `super().__init__(name, ConfigClass)` and then use `self.config`,
-    `self.counters` and `self.drop(topic, reason)`.
+    `self.counters`, `self.drop(topic, reason)`, `self.subscribe(...)` (undecodable messages
+    counted) and `self.stamp_problem(t_ns)`.
     """
 
     def __init__(self, node_name: str, config_cls: type[C], **kwargs: Any) -> None:
@@ -68,17 +79,46 @@ class GprNode(Node, Generic[C]):
             1.0,
             ParameterDescriptor(description="period of /diagnostics messages [s]; default 1.0", read_only=True),
         ).value
+        future_s = self.declare_parameter(
+            "max_stamp_future_s",
+            60.0,
+            ParameterDescriptor(description="drop a message stamped more than this ahead of the node's clock "
+                                "(0 = no check) [s]; default 60.0", read_only=True),
+        ).value
+        self._max_future_ns = int(round(max(0.0, float(future_s)) * 1e9))
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE_QOS)
-        self.create_timer(float(period_s), self.publish_diagnostics)
+        # on the steady clock: a paused replay (no /clock) still shows the node's counters
+        self.create_timer(float(period_s), self.publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _declare_config(self, config_cls: type[C]) -> C:
         overrides = {
             name: p.value for name, p in self._parameter_overrides.items() if name not in _ROS_PARAMETERS
         }
-        config = config_cls.from_mapping(overrides, source=f"node {self.get_name()}")
+        files = params_files(sys.argv)
+        source = f"node {self.get_name()}" + (f" (parameters from {', '.join(files)})" if files else "")
+        config = config_cls.from_mapping(overrides, source=source)
         for spec, value in zip(config.specs(), config.to_mapping().values(), strict=True):
             self.declare_parameter(spec.name, value, descriptor(spec), ignore_override=True)
         return config
+
+    def subscribe(self, msg_type: type, topic: str, callback: Callable[[Any], None], qos: QoSProfile) -> Subscription:
+        """A subscription whose messages this node deserialises itself, so that one it cannot decode
+        (truncated or corrupt CDR) is counted as dropped (``undecodable``) instead of vanishing in rmw."""
+
+        def on_data(data: bytes) -> None:
+            try:
+                msg = deserialize_message(data, msg_type)
+            except Exception:  # rclpy raises RMWError (no GprLocError) for bytes that are no such message
+                self.counters.receive(topic)
+                self.drop(topic, "undecodable")
+                return
+            callback(msg)
+
+        return self.create_subscription(msg_type, topic, on_data, qos, raw=True)
+
+    def stamp_problem(self, t_ns: int) -> str | None:
+        """Why a header stamp [int ns] is unusable (`gpr_common.stamps`: unset, far future), or None."""
+        return stamp_problem(t_ns, self.get_clock().now().nanoseconds, max_future_ns=self._max_future_ns)
 
     def drop(self, topic: str, reason: str) -> None:
         """Count a rejected message and log it (at most once a second per node)."""

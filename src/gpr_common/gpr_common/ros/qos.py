@@ -6,8 +6,9 @@ style); everything the graph produces is reliable.
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-#: Subscriptions to sensor streams (/gpr/trace, /imu/data, /wheel/odometry): 5 s of IMU at 200 Hz.
-SENSOR_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
+#: Subscriptions to sensor streams (/gpr/trace, /imu/data, /wheel/odometry): 10 s of IMU at 200 Hz, so a
+#: 1 s burst at 10x the rate waits in the queue instead of being lost (a 1000 deep queue lost ~10 % of one).
+SENSOR_QOS = QoSProfile(depth=2000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 #: Outputs of the graph (/odometry, /diagnostics): reliable, volatile (what a default subscriber asks for).
 RELIABLE_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)

@@ -15,12 +15,16 @@ Output: geometry_msgs/TwistWithCovarianceStamped, twist.linear.x = distance / dt
 window stamps, stamped at the interval midpoint, frame `frame_id` (base_link), variance in
 covariance[0] (`gpr_odom.velocity`), `unobserved_variance` on the other diagonal entries.
 Malformed messages are dropped and counted per reason (window_shape, data_length, non_finite,
-interval_not_positive, duplicate_index, stale_index, stale_no_decision, stale_no_pair,
-no_wheel_direction, ...), on /diagnostics; the node never dies on one.
+trace_interval, interval_not_positive, stamp_unset / stamp_future / stamp_duplicate /
+stamp_backwards (`gpr_common.stamps`), duplicate_index, stale_index, stale_no_decision,
+stale_no_pair, no_wheel_direction, velocity_stamp_not_increasing, undecodable CDR, ...), on /diagnostics; the
+node never dies on one. A pair stamp more than 1 s behind the last one is a restarted stream
+(a bag loop): accepted, counted as a restart.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +32,7 @@ from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Header
 
+from gpr_common import stamps
 from gpr_common.ros.convert import from_float32_field, ns_to_stamp, stamp_to_ns
 from gpr_common.ros.node import GprNode
 from gpr_common.ros.qos import LINK_QOS, SENSOR_QOS
@@ -44,6 +49,7 @@ DECISION_TOPIC = "/gpr/saliency"
 WHEEL_TOPIC = "/wheel/odometry"
 VELOCITY_TOPIC = "/gpr/velocity"
 WHEEL_JUMP_BACK_NS = 1_000_000_000  # a wheel stamp this far back is a restarted stream (bag loop)
+PAIR_JUMP_BACK_NS = 1_000_000_000  # so is a pair stamp this far back
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,11 +75,14 @@ class OdomNode(GprNode[OdomConfig]):
         )
         self.gated_out = 0
         self.restarts = 0
+        self.pair_order = stamps.StampOrder(jump_back_ns=PAIR_JUMP_BACK_NS)
+        self.stream_restarts = 0
+        self.last_velocity_ns: int | None = None
         self.pub = self.create_publisher(TwistWithCovarianceStamped, VELOCITY_TOPIC, LINK_QOS)
-        self.create_subscription(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
-        self.create_subscription(SaliencyDecision, DECISION_TOPIC, self.on_decision, LINK_QOS)
+        self.subscribe(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
+        self.subscribe(SaliencyDecision, DECISION_TOPIC, self.on_decision, LINK_QOS)
         if self.direction is not None:
-            self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, SENSOR_QOS)
+            self.subscribe(Odometry, WHEEL_TOPIC, self.on_wheel, SENSOR_QOS)
         self.set_diagnostic("model", self.estimator.model_id)
         self.set_diagnostic("mode", "intermittent (gated)" if cfg.gate else "continuous (every pair)")
         self.set_diagnostic("site", cfg.site or "unknown (blind scale)")
@@ -97,6 +106,12 @@ class OdomNode(GprNode[OdomConfig]):
 
     def on_decision(self, msg: SaliencyDecision) -> None:
         self.counters.receive(DECISION_TOPIC)
+        problem = self.stamp_problem(stamp_to_ns(msg.header.stamp))
+        if problem is None and not (math.isfinite(msg.score) and math.isfinite(msg.threshold)):
+            problem = "non_finite"
+        if problem is not None:
+            self.drop(DECISION_TOPIC, problem)
+            return
         self.counters.accept(DECISION_TOPIC)
         if self.config.gate:
             self._handle(self.matcher.add("decision", int(msg.pair_index), bool(msg.salient)), DECISION_TOPIC)
@@ -105,6 +120,10 @@ class OdomNode(GprNode[OdomConfig]):
         self.counters.receive(WHEEL_TOPIC)
         assert self.direction is not None
         t_ns = stamp_to_ns(msg.header.stamp)
+        problem = self.stamp_problem(t_ns)
+        if problem is not None:
+            self.drop(WHEEL_TOPIC, problem)
+            return
         last = self.direction.last_stamp_ns
         if last is not None and t_ns < last - WHEEL_JUMP_BACK_NS:
             self.direction.clear()
@@ -128,10 +147,24 @@ class OdomNode(GprNode[OdomConfig]):
         if not (np.isfinite(prev).all() and np.isfinite(curr).all()):
             self.drop(PAIR_TOPIC, "non_finite")
             return None
-        t_prev, t_curr = stamp_to_ns(msg.prev_stamp), stamp_to_ns(msg.header.stamp)
-        if t_curr <= t_prev:
-            self.drop(PAIR_TOPIC, "interval_not_positive")
+        if not (math.isfinite(msg.trace_interval_s) and msg.trace_interval_s > 0.0):
+            self.drop(PAIR_TOPIC, "trace_interval")
             return None
+        t_prev, t_curr = stamp_to_ns(msg.prev_stamp), stamp_to_ns(msg.header.stamp)
+        problem = self.stamp_problem(t_curr)
+        if problem is None and t_curr <= t_prev:
+            problem = "interval_not_positive"
+        order = self.pair_order.check(t_curr) if problem is None else None
+        if order is not None and order != stamps.JUMP_BACK:
+            problem = order
+        if problem is not None:
+            self.drop(PAIR_TOPIC, problem)
+            return None
+        self.pair_order.accept(t_curr)
+        if order == stamps.JUMP_BACK:
+            self.stream_restarts += 1
+            self.last_velocity_ns = None
+            self.set_diagnostic("restarts (pair stamp jumped back)", self.stream_restarts)
         return _Pair(int(msg.pair_index), t_prev, t_curr, prev.reshape(rows, cols), curr.reshape(rows, cols))
 
     def _handle(self, events, topic: str) -> None:
@@ -170,6 +203,10 @@ class OdomNode(GprNode[OdomConfig]):
             self.drop(PAIR_TOPIC, "estimate_failed")
             self.get_logger().warning(f"pair {pair.index}: {exc}")
             return
+        if self.last_velocity_ns is not None and vel.t_ns <= self.last_velocity_ns:
+            self.drop(PAIR_TOPIC, "velocity_stamp_not_increasing")
+            return
+        self.last_velocity_ns = vel.t_ns
         header = Header(stamp=ns_to_stamp(vel.t_ns), frame_id=self.config.frame_id)
         out = TwistWithCovarianceStamped(header=header)
         out.twist.twist.linear.x = vel.v_fwd_mps

@@ -1,8 +1,12 @@
 """gpr_preproc node: /gpr/trace (gpr_msgs/GprTrace) -> /gpr/bscan_pair (gpr_msgs/BScanPair).
 
 A thin adapter: message -> numpy -> `StreamingPreprocessor` -> message. A malformed trace is
-dropped, counted by reason and reported on /diagnostics; the stream goes on. A stamp more than
-1 s behind the last one (a bag loop) flushes and restarts the stream, keeping pair indices unique.
+dropped, counted by reason and reported on /diagnostics; the stream goes on. Reasons:
+``sample_interval`` / ``counts_to_mv`` (not finite or not the config's), ``stamp_unset``,
+``stamp_future`` (`gpr_common.stamps`), ``undecodable`` (CDR that is no GprTrace), and the
+core's (wrong_length, non_finite, stamp_backwards for a repeated or older stamp, ...). A stamp
+more than 1 s behind the last one (a bag loop) flushes and restarts the stream, keeping pair
+indices unique.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from gpr_common.ros.qos import LINK_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
 from gpr_msgs.msg import BScanPair, GprTrace
 from gpr_preproc import bscan as core
+from gpr_preproc import filters
 from gpr_preproc.config import PreprocConfig
 from gpr_preproc.errors import MalformedTraceError
 from gpr_preproc.stream import StreamingPreprocessor
@@ -30,17 +35,26 @@ class PreprocNode(GprNode[PreprocConfig]):
         self.core = StreamingPreprocessor(self.config)
         self.frame_id = "gpr_link"
         self.pub = self.create_publisher(BScanPair, PAIR_TOPIC, LINK_QOS)
-        self.create_subscription(GprTrace, TRACE_TOPIC, self.on_trace, SENSOR_QOS)
+        self.subscribe(GprTrace, TRACE_TOPIC, self.on_trace, SENSOR_QOS)
         self.set_diagnostic("look-ahead latency [s]", f"{self.core.lookahead_s():.3f}")
         self.last_receive_ns: int | None = None
+        self.counts_to_mv = self.config.full_scale_mv / filters.COUNTS_FULL_SCALE
         self.create_timer(0.1, self.flush_when_idle)
 
     def on_trace(self, msg: GprTrace) -> None:
         self.counters.receive(TRACE_TOPIC)
         self.last_receive_ns = self.get_clock().now().nanoseconds
         t_ns = stamp_to_ns(msg.header.stamp)
-        if abs(msg.sample_interval_s * 1e9 - self.config.sample_interval_ns) > 1e-6 * self.config.sample_interval_ns:
+        want_ns = self.config.sample_interval_ns
+        if not abs(msg.sample_interval_s * 1e9 - want_ns) <= 1e-6 * want_ns:  # "not <=": NaN fails too
             self.drop(TRACE_TOPIC, "sample_interval")
+            return
+        if not abs(msg.counts_to_mv - self.counts_to_mv) <= 1e-6 * self.counts_to_mv:
+            self.drop(TRACE_TOPIC, "counts_to_mv")
+            return
+        problem = self.stamp_problem(t_ns)
+        if problem is not None:
+            self.drop(TRACE_TOPIC, problem)
             return
         last_ns = self.core.last_stamp_ns
         if last_ns is not None and t_ns < last_ns - CLOCK_JUMP_NS:  # a bag loop or a restarted driver

@@ -3,17 +3,23 @@
 A thin adapter around `gpr_saliency.inference.SaliencyGate`: every well-formed pair gets one
 decision (score, salient flag, threshold, model id), stamped and framed as the pair, with the
 pair's index. A malformed pair is dropped, counted by reason (``wrong_shape``: rows/cols not
-the model's; ``wrong_length``: an array that does not hold rows x cols values; ``non_finite``)
-and reported on /diagnostics; the node goes on.
+the model's; ``wrong_length``: an array that does not hold rows x cols values; ``non_finite``;
+``trace_interval``: not a finite positive number; ``interval_not_positive``: prev_stamp not
+before the stamp; ``stamp_unset``, ``stamp_future``, ``stamp_duplicate``, ``stamp_backwards``:
+`gpr_common.stamps`; ``undecodable``: CDR that is no BScanPair) and reported on /diagnostics; the
+node goes on. A stamp more than 1 s
+behind the last pair's is a restarted stream (a bag loop): accepted, and counted as a restart.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
-from gpr_common.ros.convert import from_float32_field
+from gpr_common import stamps
+from gpr_common.ros.convert import from_float32_field, stamp_to_ns
 from gpr_common.ros.node import GprNode
 from gpr_common.ros.qos import LINK_QOS
 from gpr_common.ros.runner import run_node
@@ -24,6 +30,7 @@ from gpr_saliency.inference import SaliencyGate
 
 PAIR_TOPIC = "/gpr/bscan_pair"
 DECISION_TOPIC = "/gpr/saliency"
+JUMP_BACK_NS = 1_000_000_000  # a pair stamp this far behind the last one is a restarted stream
 
 
 class SaliencyNode(GprNode[SaliencyConfig]):
@@ -34,9 +41,11 @@ class SaliencyNode(GprNode[SaliencyConfig]):
             cfg.weights or None, variant=cfg.variant, threshold=cfg.threshold, num_threads=cfg.num_threads
         )
         self.n_salient = 0
+        self.order = stamps.StampOrder(jump_back_ns=JUMP_BACK_NS)
+        self.restarts = 0
         self.infer_s_total = 0.0
         self.pub = self.create_publisher(SaliencyDecision, DECISION_TOPIC, LINK_QOS)
-        self.create_subscription(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
+        self.subscribe(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
         self.set_diagnostic("model", self.gate.model_id)
         self.set_diagnostic("threshold", f"{self.gate.threshold:.4f}")
         self.get_logger().info(f"HVS-Net {self.gate.model_id}, threshold {self.gate.threshold:.4f}")
@@ -52,6 +61,19 @@ class SaliencyNode(GprNode[SaliencyConfig]):
         if prev.size != shape[0] * shape[1] or curr.size != shape[0] * shape[1]:
             self.drop(PAIR_TOPIC, "wrong_length")
             return
+        if not (math.isfinite(msg.trace_interval_s) and msg.trace_interval_s > 0.0):
+            self.drop(PAIR_TOPIC, "trace_interval")
+            return
+        t_ns = stamp_to_ns(msg.header.stamp)
+        problem = self.stamp_problem(t_ns)
+        if problem is None and stamp_to_ns(msg.prev_stamp) >= t_ns:
+            problem = "interval_not_positive"
+        order = self.order.check(t_ns) if problem is None else None
+        if order is not None and order != stamps.JUMP_BACK:
+            problem = order
+        if problem is not None:
+            self.drop(PAIR_TOPIC, problem)
+            return
         t0 = time.perf_counter()
         try:
             decision = self.gate.decide(prev.reshape(shape), curr.reshape(shape))
@@ -59,6 +81,10 @@ class SaliencyNode(GprNode[SaliencyConfig]):
             self.drop(PAIR_TOPIC, "non_finite")  # shape and length are checked above
             return
         self.infer_s_total += time.perf_counter() - t0
+        self.order.accept(t_ns)
+        if order == stamps.JUMP_BACK:
+            self.restarts += 1
+            self.set_diagnostic("restarts (pair stamp jumped back)", self.restarts)
         self.counters.accept(PAIR_TOPIC)
         self.pub.publish(
             SaliencyDecision(
