@@ -129,9 +129,13 @@ class CpuSampler(threading.Thread):
 
 
 def latency_ms(probe: dict[str, Any]) -> np.ndarray:
-    """Latencies [ms] of every /odometry whose stamp is an IMU stamp the probe saw arrive."""
-    arrival = {int(s): int(t) for s, t in probe["imu"]}
-    lat = [(int(t) - arrival[int(s)]) * 1e-6 for s, t in probe["odometry"] if int(s) in arrival]
+    """Latencies [ms] of every /odometry whose stamp is an IMU stamp the probe saw arrive.
+
+    Rows are (stamp, handled, received): the middleware's reception times (the last column) are
+    compared; rows of two columns (an older probe) compare the probe's handling times.
+    """
+    arrival = {int(row[0]): int(row[-1]) for row in probe["imu"]}
+    lat = [(int(row[-1]) - arrival[int(row[0])]) * 1e-6 for row in probe["odometry"] if int(row[0]) in arrival]
     return np.array(lat)
 
 
@@ -188,7 +192,7 @@ def online_benchmark(
     wall_s = time.monotonic() - wall0
     probe = json.loads(probe_file.read_text())
     lat = latency_ms(probe)
-    imu_t = [int(t) for _, t in probe["imu"]]
+    imu_t = [int(row[1]) for row in probe["imu"]]
     cpu = sampler.cpu_percent(min(imu_t), max(imu_t)) if imu_t else {}
     return {
         "rate": rate,

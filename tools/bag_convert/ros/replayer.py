@@ -41,7 +41,11 @@ class ReplayOptions:
     wait_for: tuple[tuple[str, int], ...] = ()
     wait_timeout_s: float = 30.0
     clock_period_s: float = 0.01
-    settle_s: float = 0.5  # after the subscribers matched here, their side of the match may lag
+    # After the subscribers matched here, their side of the match may lag: a best-effort reader drops
+    # what comes from a writer it has not matched yet (0.5 s lost the first few messages of a 5x
+    # replay on a loaded 2-core machine).
+    settle_s: float = 1.5
+    linger_s: float = 0.5  # after the last message, before the publishers go: the transport delivers the tail
 
 
 def message_class(msgtype: str) -> type:
@@ -129,6 +133,7 @@ def replay(bag, options: ReplayOptions, *, node_name: str = "gpr_replayer") -> C
         counts = player.run()
         for publisher in player.publishers.values():  # reliable subscribers get the tail too
             publisher.wait_for_all_acked(Duration(seconds=5.0))
+        time.sleep(options.linger_s)  # best-effort ones send no acknowledgement
         return counts
     finally:
         node.destroy_node()

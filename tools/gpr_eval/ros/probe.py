@@ -3,10 +3,13 @@
     python -m gpr_eval.ros.probe --out FILE [--idle 0.7] [--clock-bump 1.2]
 
 - It subscribes to /imu/data only once another node (the fusion node) has, so the replayer's
-  wait for subscribers still waits for the graph; it stamps every IMU message and every
-  /odometry with its arrival time (``time.monotonic_ns``, one clock for every process of the
-  host). An /odometry made by the IMU-count trigger carries the stamp of the IMU sample that
-  triggered it, so the difference of the two arrivals is the graph's latency.
+  wait for subscribers still waits for the graph; it keeps, for every IMU message and every
+  /odometry, its header stamp, the time this probe handled it (``time.monotonic_ns``) and the
+  time the middleware received it (the message info's ``received_timestamp``, system clock,
+  one clock for every process of the host). An /odometry made by the IMU-count trigger
+  carries the stamp of the IMU sample that triggered it, so the difference of the two
+  receptions is the graph's latency; unlike the handling times it does not grow when this
+  probe itself falls behind (at 5x it handled IMU messages up to 0.4 s after they came).
 - Nodes publish /diagnostics on their ROS clock, which stops with the replay: once no IMU
   message came for ``--idle`` seconds, the probe publishes one /clock ``--clock-bump`` seconds
   after the last IMU stamp, so every node publishes its final counters, which it keeps.
@@ -54,17 +57,24 @@ def main(argv: list[str] | None = None) -> int:
     node = rclpy.create_node("gpr_bench_probe")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    imu: list[tuple[int, int]] = []
-    odom: list[tuple[int, int]] = []
+    imu: list[tuple[int, int, int]] = []  # (header stamp, handled monotonic ns, received system ns)
+    odom: list[tuple[int, int, int]] = []
     diagnostics: dict[str, dict[str, str]] = {}
     state = {"imu_sub": None, "last_imu_wall": None, "bumped": False}
 
-    def on_imu(msg: Imu) -> None:
-        imu.append((stamp_to_ns(msg.header.stamp), time.monotonic_ns()))
+    def on_imu(msg: Imu, info: dict) -> None:
+        imu.append((stamp_to_ns(msg.header.stamp), time.monotonic_ns(), int(info["received_timestamp"])))
+        sub = state["imu_sub"]
+        for _ in range(1000):  # take what else is waiting: one executor cycle per message falls behind at 5x
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                break
+            imu.append((stamp_to_ns(taken[0].header.stamp), time.monotonic_ns(), int(taken[1]["received_timestamp"])))
         state["last_imu_wall"] = time.monotonic()
 
-    def on_odom(msg: Odometry) -> None:
-        odom.append((stamp_to_ns(msg.header.stamp), time.monotonic_ns()))
+    def on_odom(msg: Odometry, info: dict) -> None:
+        odom.append((stamp_to_ns(msg.header.stamp), time.monotonic_ns(), int(info["received_timestamp"])))
 
     def on_diag(msg: DiagnosticArray) -> None:
         for status in msg.status:

@@ -4,14 +4,39 @@ A thin adapter around `FusionEstimator`: messages become (stamp, arrays) calls, 
 update becomes one nav_msgs/Odometry (frame `odom`, child `base_link`, covariances from the
 smoother's marginals) and, with `publish_tf`, one odom -> base_link transform. A timer on the
 ROS clock (so it follows /clock in replay) drives the estimator's keyframe timer. Whatever the
-estimator rejects is counted by reason and published on /diagnostics.
+estimator rejects is counted by reason and published on /diagnostics, and so is a message the
+node drops before the estimator sees it: a stamp unset (0) or far ahead of the node's clock
+(``stamp_unset``, ``stamp_future``: `gpr_common.stamps`), which the estimator would take for a
+clock that jumped.
+
+Sensor input is polled: the /imu/data and /wheel/odometry subscriptions sit in a callback group
+the executor never waits on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
+message waiting on either and feeds them to the estimator merged by stamp (each stream in its
+own arrival order). rclpy costs ~0.2 ms of executor work per wake-up; woken per message (1000
+IMU messages a second at 5x replay) the node needed 40 % of a core and fell seconds behind when
+the machine was loaded. The keyframe timer takes the waiting messages too before it looks at
+the clock, so a timer keyframe is made only when no IMU message is waiting: otherwise, with the
+node behind, the /clock subscription (depth 1, always the newest time) ran ahead of the queued
+IMU, the timer made keyframes at /clock and every queued sample became `imu_late` (5x replay:
+3135 of 6000).
+
+Both sensor subscriptions are raw: the node reads the few fields it uses (stamp, specific force,
+rate; stamp, forward speed, its variance) straight from the CDR bytes (`imu_from_cdr`,
+`wheel_from_cdr`), 3 us a message where rclpy's deserialisation took 110 us (Imu) on this
+machine.
 """
 
 from __future__ import annotations
 
+import heapq
+import struct
+
 import numpy as np
 from geometry_msgs.msg import TransformStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
+from rclpy.callback_groups import CallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 from tf2_msgs.msg import TFMessage
@@ -21,8 +46,9 @@ from gpr_common.ros.node import GprNode
 from gpr_common.ros.qos import LINK_QOS, RELIABLE_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
 from gpr_fusion.config import FusionConfig
-from gpr_fusion.errors import FusionError
+from gpr_fusion.errors import FusionError, FusionInputError
 from gpr_fusion.graph import FusionEstimator
+from gpr_fusion.inputs import COUNTER_NAMES
 from gpr_fusion.state import Estimate, Update
 
 IMU_TOPIC = "/imu/data"
@@ -31,6 +57,75 @@ GPR_TOPIC = "/gpr/velocity"
 ODOM_TOPIC = "/odometry"
 IMU_RATE_TOPIC = "/odometry/imu_rate"
 TIMER_CHECK_S = 0.02  # how often the keyframe timer is looked at (ROS time)
+INPUT_POLL_S = 0.005  # wall time between two looks at the sensor subscriptions (at most this much latency)
+MAX_TAKE = 1000  # sensor messages taken per subscription per look: /clock and timers still get their turn
+_WHEEL, _IMU = 0, 1  # at equal stamps a wheel sample goes first (it belongs to the keyframe the IMU sample makes)
+
+
+def _cdr_start(data: bytes, what: str) -> tuple[str, int, int]:
+    """(struct byte order, stamp [ns], offset of the first field after the header) of a CDR message."""
+    if len(data) < 16 or data[1] not in (0, 1):
+        raise FusionInputError(f"gpr_fusion: {what}: not a CDR message ({len(data)} bytes)")
+    order = "<" if data[1] == 1 else ">"
+    sec, nanosec, frame_len = struct.unpack_from(order + "iII", data, 4)
+    return order, sec * 1_000_000_000 + nanosec, 16 + frame_len
+
+
+def _align8(offset: int) -> int:
+    # CDR aligns a float64 to 8 bytes counted from the end of the 4-byte encapsulation header
+    return 4 + ((offset - 4 + 7) & ~7)
+
+
+def imu_from_cdr(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
+    """sensor_msgs/Imu CDR bytes -> (stamp [ns], linear_acceleration (3,), angular_velocity (3,))."""
+    order, t_ns, offset = _cdr_start(data, IMU_TOPIC)
+    offset = _align8(offset)  # orientation (4), its covariance (9), then angular_velocity
+    try:
+        gyro = struct.unpack_from(order + "3d", data, offset + 13 * 8)
+        accel = struct.unpack_from(order + "3d", data, offset + 25 * 8)
+    except struct.error:
+        raise FusionInputError(f"gpr_fusion: {IMU_TOPIC}: truncated message ({len(data)} bytes)") from None
+    return t_ns, np.array(accel), np.array(gyro)
+
+
+def wheel_from_cdr(data: bytes) -> tuple[int, float, float]:
+    """nav_msgs/Odometry CDR bytes -> (stamp [ns], twist.twist.linear.x, twist.covariance[0])."""
+    order, t_ns, offset = _cdr_start(data, WHEEL_TOPIC)
+    try:
+        (child_len,) = struct.unpack_from(order + "I", data, 4 + ((offset - 4 + 3) & ~3))
+        offset = _align8(4 + ((offset - 4 + 3) & ~3) + 4 + child_len)  # then pose (7 + 36), twist (6), cov
+        v_fwd, _ = struct.unpack_from(order + "dd", data, offset + 43 * 8)
+        (variance,) = struct.unpack_from(order + "d", data, offset + 49 * 8)
+    except struct.error:
+        raise FusionInputError(f"gpr_fusion: {WHEEL_TOPIC}: truncated message ({len(data)} bytes)") from None
+    return t_ns, v_fwd, variance
+
+
+def _rejections(stream: str) -> tuple[str, ...]:
+    """The estimator counters that mean one input of `stream` was not used."""
+    return tuple(k for k in COUNTER_NAMES if k.startswith(f"{stream}_") and ("rejected" in k or k == f"{stream}_late"))
+
+
+_REJECTIONS = {IMU_TOPIC: _rejections("imu"), WHEEL_TOPIC: _rejections("wheel"), GPR_TOPIC: _rejections("gpr"),
+               "timer": ()}
+
+
+#: The sensor subscriptions: SENSOR_QOS with 30 s of IMU at 200 Hz (6 s of wall time at 5x): a node
+#: starved of CPU for a while by other load on the machine catches up instead of losing samples.
+INPUT_QOS = QoSProfile(depth=6000, history=SENSOR_QOS.history, reliability=SENSOR_QOS.reliability)
+
+
+class _Polled(CallbackGroup):
+    """A callback group the executor never waits on or runs: the node takes its messages itself."""
+
+    def can_execute(self, entity: object) -> bool:
+        return False
+
+    def beginning_execution(self, entity: object) -> bool:
+        return False
+
+    def ending_execution(self, entity: object) -> None:
+        pass
 
 
 class FusionNode(GprNode[FusionConfig]):
@@ -38,56 +133,106 @@ class FusionNode(GprNode[FusionConfig]):
         super().__init__("gpr_fusion", FusionConfig)
         self.core = FusionEstimator(self.config)
         self.last_published_ns = -1
+        self.jump_back_ns = int(round(self.config.clock_jump_back_s * 1e9))
         self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, RELIABLE_QOS)
         self.imu_rate_pub = (self.create_publisher(Odometry, IMU_RATE_TOPIC, RELIABLE_QOS)
                              if self.config.publish_imu_rate else None)
         self.tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE_QOS) if self.config.publish_tf else None
-        self.create_subscription(Imu, IMU_TOPIC, self.on_imu, SENSOR_QOS)
-        self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, SENSOR_QOS)
-        self.create_subscription(TwistWithCovarianceStamped, GPR_TOPIC, self.on_gpr, LINK_QOS)
+        polled = _Polled()
+        self.imu_sub = self.create_subscription(Imu, IMU_TOPIC, self.on_imu, INPUT_QOS, raw=True,
+                                                callback_group=polled)
+        self.wheel_sub = self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, INPUT_QOS, raw=True,
+                                                  callback_group=polled)
+        self.create_timer(INPUT_POLL_S, self.take_sensors, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.subscribe(TwistWithCovarianceStamped, GPR_TOPIC, self.on_gpr, LINK_QOS)
         self.create_timer(TIMER_CHECK_S, self.on_timer)
 
     # ------------------------------------------------------------------ inputs
 
-    def on_imu(self, msg: Imu) -> None:
-        self.counters.receive(IMU_TOPIC)
-        a, w = msg.linear_acceleration, msg.angular_velocity
-        update = self._call(IMU_TOPIC, self.core.add_imu, stamp_to_ns(msg.header.stamp),
-                            np.array([a.x, a.y, a.z]), np.array([w.x, w.y, w.z]))
-        self.publish(update)
-        if update is None and self.imu_rate_pub is not None:
-            estimate = self.core.propagated()
-            if estimate is not None:
-                self.imu_rate_pub.publish(self.odometry(estimate))
+    def on_imu(self, data: bytes) -> None:
+        """(Not called by the executor: the subscription is polled.) One message, as if taken."""
+        self.take_sensors(imu=[data])
 
-    def on_wheel(self, msg: Odometry) -> None:
-        self.counters.receive(WHEEL_TOPIC)
-        self._call(WHEEL_TOPIC, self.core.add_wheel, stamp_to_ns(msg.header.stamp), msg.twist.twist.linear.x,
-                   msg.twist.covariance[0])
+    def on_wheel(self, data: bytes) -> None:
+        """(Not called by the executor: the subscription is polled.) One message, as if taken."""
+        self.take_sensors(wheel=[data])
+
+    def take_sensors(self, *, imu: list[bytes] | None = None, wheel: list[bytes] | None = None) -> None:
+        """Feed `imu`, `wheel` (CDR) and every message waiting on their subscriptions to the estimator, by stamp."""
+        imu, wheel = imu or [], wheel or []
+        _take_waiting(self.imu_sub, imu)
+        _take_waiting(self.wheel_sub, wheel)
+        streams = (self._decode(IMU_TOPIC, imu_from_cdr, imu, _IMU), self._decode(WHEEL_TOPIC, wheel_from_cdr, wheel,
+                                                                                  _WHEEL))
+        for t_ns, kind, fields in heapq.merge(*streams, key=lambda item: (item[0], item[1])):
+            if kind == _IMU:
+                update = self._call(IMU_TOPIC, self.core.add_imu, t_ns, *fields)
+                self.publish(update)
+                if update is None and self.imu_rate_pub is not None:
+                    estimate = self.core.propagated()
+                    if estimate is not None:
+                        self.imu_rate_pub.publish(self.odometry(estimate))
+            else:
+                self._call(WHEEL_TOPIC, self.core.add_wheel, t_ns, *fields)
+
+    def _decode(self, topic: str, decode, messages: list[bytes], kind: int) -> list[tuple]:  # noqa: ANN001
+        """(stamp, kind, fields) of each message that `decode` reads; the others are counted as dropped."""
+        out = []
+        for data in messages:
+            self.counters.receive(topic)
+            try:
+                t_ns, *fields = decode(data)
+            except FusionInputError as exc:
+                self.drop(topic, str(exc))
+                continue
+            if self._bad_stamp(topic, t_ns):
+                continue
+            out.append((t_ns, kind, fields))
+        return out
 
     def on_gpr(self, msg: TwistWithCovarianceStamped) -> None:
         """A speed over the window pair, stamped at its midpoint (the message carries no window)."""
         self.counters.receive(GPR_TOPIC)
         t_mid_ns = stamp_to_ns(msg.header.stamp)
+        if t_mid_ns > self.get_clock().now().nanoseconds + self.jump_back_ns:
+            # GPR comes seconds behind the IMU: after a bag loop, the last velocities of the previous
+            # pass arrive once the graph has restarted; taken, they would restart it again.
+            self.drop(GPR_TOPIC, "stamp ahead of the clock (from before a clock jump)")
+            return
+        if self._bad_stamp(GPR_TOPIC, t_mid_ns):
+            return
         self._call(GPR_TOPIC, self.core.add_gpr, t_mid_ns, t_mid_ns, msg.twist.twist.linear.x,
                    msg.twist.covariance[0])
 
     def on_timer(self) -> None:
+        self.take_sensors()  # a timer keyframe only when no IMU sample is waiting (see the module docstring)
         self.publish(self._call("timer", self.core.tick, self.get_clock().now().nanoseconds))
 
+    def _bad_stamp(self, topic: str, t_ns: int) -> bool:
+        """True (dropped and counted) for a stamp that is unset or far ahead of the node's clock."""
+        problem = self.stamp_problem(t_ns)
+        if problem is not None:
+            self.drop(topic, problem)
+        return problem is not None
+
     def _call(self, topic: str, method, *args):  # noqa: ANN001, ANN202 - a core input method and its result
+        keys = _REJECTIONS[topic]
         before = self.core.counters
         try:
             result = method(*args)
         except FusionError as exc:
             self.drop(topic, str(exc))
             return None
-        rejected = {k: v - before.get(k, 0) for k, v in self.core.counters.items()
-                    if "rejected" in k or k.endswith("_late")}
-        for name, n in rejected.items():
-            if n > 0:
+        after = self.core.counters
+        if after["resets"] > before["resets"]:
+            reset = self.core.resets[-1]
+            self.get_logger().warning(f"graph reset {reset.count} at stamp {reset.t_ns} ns ({topic}): {reset.reason}")
+        rejected = False
+        for name in keys:
+            if after[name] > before[name]:
                 self.drop(topic, name)
-        if topic != "timer" and not any(n > 0 for n in rejected.values()):
+                rejected = True
+        if topic != "timer" and not rejected:
             self.counters.accept(topic)
         return result
 
@@ -97,6 +242,8 @@ class FusionNode(GprNode[FusionConfig]):
         if update is None:
             return
         estimate = update.estimate
+        if estimate.t_ns < self.last_published_ns - self.jump_back_ns:
+            self.last_published_ns = -1  # the estimator restarted after a clock jump (bag loop)
         if estimate.t_ns <= self.last_published_ns:
             self.counters.drop(ODOM_TOPIC, "stamp not increasing")
             return
@@ -105,16 +252,26 @@ class FusionNode(GprNode[FusionConfig]):
         self.counters.publish(ODOM_TOPIC)
         if self.tf_pub is not None:
             self.tf_pub.publish(TFMessage(transforms=[self.transform(estimate)]))
-        stats = update.stats
-        self.set_diagnostic("update time [ms]", f"{stats.update_time_ms:.2f}")
-        self.set_diagnostic("factors added (last update)", stats.factors_added)
-        self.set_diagnostic("keyframes in window", stats.window_keyframes)
+
+    def publish_diagnostics(self) -> None:
+        """The input counters plus the estimator's counters and its last update, as of now."""
+        stats = self.core.last_stats
+        if stats is not None:
+            self.set_diagnostic("update time [ms]", f"{stats.update_time_ms:.2f}")
+            self.set_diagnostic("factors added (last update)", stats.factors_added)
+            self.set_diagnostic("keyframes in window", stats.window_keyframes)
         for name, value in sorted(self.core.counters.items()):
             self.set_diagnostic(name, value)
         resets = self.core.resets
         self.set_diagnostic("resets", len(resets))
         if resets:
             self.set_diagnostic("last reset", resets[-1].reason)
+        super().publish_diagnostics()
+
+    def destroy_node(self) -> None:
+        """Log the final counters (what came in, was dropped and went out) before going."""
+        self.get_logger().info("final counters: " + ", ".join(f"{k} {v}" for k, v in self.counters.as_key_values()))
+        super().destroy_node()
 
     def header(self, t_ns: int) -> Header:
         return Header(stamp=ns_to_stamp(t_ns), frame_id=self.config.odom_frame)
@@ -137,6 +294,16 @@ class FusionNode(GprNode[FusionConfig]):
         t.x, t.y, t.z = (float(v) for v in e.p_odom_m)
         r.x, r.y, r.z, r.w = (float(v) for v in e.quat_xyzw)
         return tf
+
+
+def _take_waiting(sub, out: list) -> None:  # noqa: ANN001 - an rclpy Subscription
+    """Append to `out` the messages waiting on `sub` (at most MAX_TAKE), as the executor would take them."""
+    for _ in range(MAX_TAKE):
+        with sub.handle:
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+        if taken is None:
+            return
+        out.append(taken[0])
 
 
 def main() -> None:
