@@ -33,6 +33,9 @@ class Child:
     proc: subprocess.Popen | None = None
     restarts: int = 0
     exit_codes: list[int] = field(default_factory=list)
+    started_s: float = 0.0  # time.monotonic() of the last start
+    quick_exits: int = 0  # exits in a row within RESPAWN_STABLE_S of their start
+    restart_at_s: float | None = None  # when a respawn is due
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,18 @@ class LaunchOptions:
     respawn: bool = False
     grace_s: float = 5.0
     extra_ros_args: tuple[str, ...] = ()
+
+
+#: A node that ran this long before it died is restarted at once; one that died sooner waits
+#: RESPAWN_FIRST_DELAY_S, doubling with every quick exit in a row up to RESPAWN_MAX_DELAY_S.
+RESPAWN_STABLE_S = 10.0
+RESPAWN_FIRST_DELAY_S = 0.5
+RESPAWN_MAX_DELAY_S = 30.0
+
+
+def respawn_delay_s(quick_exits: int) -> float:
+    """Seconds before a respawn after `quick_exits` exits in a row that came soon after a start."""
+    return 0.0 if quick_exits <= 0 else min(RESPAWN_FIRST_DELAY_S * 2.0 ** (quick_exits - 1), RESPAWN_MAX_DELAY_S)
 
 
 def node_command(spec: NodeSpec, options: LaunchOptions) -> list[str]:
@@ -81,6 +96,8 @@ class Launcher:
                 start_new_session=True,
                 preexec_fn=_die_with_parent,
             )
+        child.started_s = time.monotonic()
+        child.restart_at_s = None
         self._log(f"started {child.spec.name} (pid {child.proc.pid}, log {child.log_path})")
 
     def run(self, *, poll_s: float = 0.1) -> int:
@@ -90,15 +107,22 @@ class Launcher:
         failed = False
         while not self._stop_requested:
             for child in self.children:
+                if child.proc is None and child.restart_at_s is not None and time.monotonic() >= child.restart_at_s:
+                    self._start(child)
                 rc = child.proc.poll() if child.proc else None
                 if rc is None:
                     continue
                 child.exit_codes.append(rc)
                 self._log(f"{child.spec.name} exited with code {rc}; see {child.log_path}")
                 if self.options.respawn:
+                    quick = time.monotonic() - child.started_s < RESPAWN_STABLE_S
+                    child.quick_exits = child.quick_exits + 1 if quick else 0
+                    delay_s = respawn_delay_s(child.quick_exits)
                     child.restarts += 1
-                    self._log(f"respawning {child.spec.name} (restart {child.restarts})")
-                    self._start(child)
+                    self._log(f"respawning {child.spec.name} (restart {child.restarts})"
+                              + (f" in {delay_s:g} s: it died {child.quick_exits} time(s) in a row soon after start"
+                                 if delay_s else ""))
+                    child.proc, child.restart_at_s = None, time.monotonic() + delay_s
                 elif self.options.fail_fast:
                     failed = True
                     self._stop_requested = True

@@ -54,6 +54,30 @@ def test_launcher_with_fail_fast_stops_the_graph_when_a_node_dies(tmp_path, prob
     assert "gpr_odom exited with code" in launcher.stderr
 
 
+def test_respawn_waits_longer_after_each_quick_exit_in_a_row():
+    from gpr_loc.launcher import RESPAWN_MAX_DELAY_S, respawn_delay_s
+
+    assert respawn_delay_s(0) == 0.0  # it had run for a while: at once
+    assert [respawn_delay_s(n) for n in (1, 2, 3)] == [0.5, 1.0, 2.0]
+    assert respawn_delay_s(50) == RESPAWN_MAX_DELAY_S
+
+
+def test_launcher_with_respawn_backs_off_a_node_that_dies_at_start_up(tmp_path):
+    params = tmp_path / "bad.yaml"
+    params.write_text("gpr_odom:\n  ros__parameters:\n    diagnostics_period_s: -1.0\n")
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "gpr_loc.cli", "launch", "--params", str(params), "--respawn", "--nodes", "gpr_odom",
+         "--log-dir", str(tmp_path / "logs")],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
+    )
+    time.sleep(8.0)  # the node dies within seconds of each start; count how often it was restarted
+    launcher.send_signal(signal.SIGINT)
+    output = launcher.communicate(timeout=30)[0].decode()
+    restarts = output.count("respawning gpr_odom")
+    assert 1 <= restarts <= 5, output  # not every 0.1 s
+    assert "in 0.5 s: it died 1 time(s) in a row soon after start" in output
+
+
 def test_launcher_refuses_a_params_file_with_an_unknown_key_before_starting_anything(tmp_path):
     params = tmp_path / "typo.yaml"
     params.write_text("gpr_fusion:\n  ros__parameters:\n    imu_samples_per_keyfrme: 20\n")
