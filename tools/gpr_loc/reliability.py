@@ -4,8 +4,9 @@
     python -m gpr_loc.reliability README.md [--json results/reliability/summary.json]
 
 The first command runs the suite and writes every `trials.record(...)` of its tests to the JSON
-(test/reliability/conftest.py); the second rewrites the block between the markers with one row
-per (area, component, case) -- what was tried, how many times, how many survived -- and a total.
+(test/reliability/conftest.py); the second rewrites the block between the markers: per
+(area, component) the cases, how many faults were tried and how many survived, a total, and
+(folded) one row per case.
 Rows recorded more than once (parametrized tests) are summed. The table says which command
 produced it and the suite's exit status, and carries no date, so an unchanged run renders
 unchanged.
@@ -74,13 +75,21 @@ def render_table(summary: dict[str, Any]) -> str:
     out = [BEGIN, "", f"From `{SUITE_COMMAND}` ({verdict}), then `python -m gpr_loc.reliability README.md`.", ""]
     if not rows:
         return "\n".join([*out, "No trials were recorded.", "", END])
-    out += ["| area | component | case | tried | survived |", "|---|---|---|---:|---:|"]
-    for (area, component, case), (tried, survived) in sorted(rows.items()):
-        out.append(f"| {_cell(area)} | {_cell(component)} | {_cell(case)} | {tried} | {survived} |")
+    groups: dict[tuple[str, str], list[int]] = {}
+    for (area, component, _), (tried, survived) in rows.items():
+        g = groups.setdefault((area, component), [0, 0, 0])
+        g[0], g[1], g[2] = g[0] + 1, g[1] + tried, g[2] + survived
+    out += ["| area | component | cases | tried | survived |", "|---|---|---:|---:|---:|"]
+    for (area, component), (n, tried, survived) in sorted(groups.items()):
+        out.append(f"| {_cell(area)} | {_cell(component)} | {n} | {tried} | {survived} |")
     tried = sum(c[0] for c in rows.values())
     survived = sum(c[1] for c in rows.values())
-    out.append(f"| **total** | | {len(rows)} cases | **{tried}** | **{survived}** |")
-    return "\n".join([*out, "", END])
+    out += [f"| **total** | | {len(rows)} | **{tried}** | **{survived}** |", "",
+            f"<details><summary>Every case ({len(rows)})</summary>", "",
+            "| area | component | case | tried | survived |", "|---|---|---|---:|---:|"]
+    for (area, component, case), (tried, survived) in sorted(rows.items()):
+        out.append(f"| {_cell(area)} | {_cell(component)} | {_cell(case)} | {tried} | {survived} |")
+    return "\n".join([*out, "", "</details>", "", END])
 
 
 def update_readme(text: str, summary: dict[str, Any]) -> str:

@@ -32,13 +32,19 @@ def _write(tmp_path: Path, summary: object) -> Path:
     return path
 
 
-def test_the_table_has_one_row_per_case_sorted_with_repeats_summed_and_a_total(tmp_path):
+def test_the_table_sums_cases_per_area_and_component_and_lists_every_case_with_repeats_summed(tmp_path):
     table = render_table(load_summary(_write(tmp_path, SUMMARY)))
-    rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| area")]
+    summary, cases = table.split("<details>")
+    rows = [line for line in summary.splitlines() if line.startswith("| ") and not line.startswith("| area")]
+    assert rows == [
+        "| bad messages | gpr_odom | 1 | 7 | 6 |",
+        "| sensor outages | gpr_fusion | 1 | 1 | 1 |",
+        "| **total** | | 2 | **8** | **7** |",
+    ]
+    rows = [line for line in cases.splitlines() if line.startswith("| ") and not line.startswith("| area")]
     assert rows == [
         "| bad messages | gpr_odom | NaN \\| speed | 7 | 6 |",
         "| sensor outages | gpr_fusion | /imu/data silent 1 s | 1 | 1 |",
-        "| **total** | | 2 cases | **8** | **7** |",
     ]
     assert table.startswith(BEGIN) and table.endswith(END)
     assert f"`{SUITE_COMMAND}`" in table and "all tests passed" in table
