@@ -8,11 +8,13 @@ time p50/p99/max, the mean of the first and the last 10 % of updates (no growth)
 accuracy figures for context. Target: p99 < 5 ms.
 
     python bench/bench_fusion.py [--minutes 30] [--repeats 3] [--seed 0] [--no-gpr] [--cpu N]
+                                 [--set FIELD=VALUE ...]   # FusionConfig fields, e.g. wheel_scale_state=true
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 
@@ -169,16 +171,20 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-gpr", action="store_true", help="IMU + wheel only (use_gpr: false)")
     parser.add_argument("--cpu", type=int, default=None, help="core to pin to (default: the last allowed)")
+    parser.add_argument("--set", nargs="+", default=[], metavar="FIELD=VALUE",
+                        help="FusionConfig fields (JSON values: true, 0.001, ...)")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):  # one core
         os.sched_setaffinity(0, {args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))})
     load_before = " ".join(f"{x:.2f}" for x in os.getloadavg())
     data = generate(args.minutes, args.seed)
-    config = FusionConfig(use_gpr=not args.no_gpr)
+    fields = {k: json.loads(v) for k, _, v in (item.partition("=") for item in args.set)}
+    config = FusionConfig(use_gpr=not args.no_gpr, **fields)
     runs = [run_once(data, config) for _ in range(args.repeats)]
     n_updates = int(runs[0]["updates"])
     print(f"fusion benchmark: {args.minutes:g} min run, {n_updates} updates, pinned to one core, "
-          f"use_gpr={config.use_gpr}, {args.repeats} repeat(s), figures are medians over repeats; "
+          f"use_gpr={config.use_gpr}{''.join(f', {a}' for a in args.set)}, "
+          f"{args.repeats} repeat(s), figures are medians over repeats; "
           f"wall = elapsed time per update, cpu = process CPU time per update (not inflated by other "
           f"processes sharing the core)")
     for name in ("wall", "cpu"):

@@ -19,9 +19,11 @@ def _gpr_factors(estimator: FusionEstimator) -> list[tuple[int, ...]]:
     return [tuple(graph.at(n).keys()) for n in range(graph.size()) if graph.at(n).dim() == 1]
 
 
-def _gpr_schedule(synth, motion, estimator, *, every_s=1.0, window_s=1.0, delay_s=2.5, scale=1.0, sigma=0.01):
-    """A `before_sample` hook delivering exact mean-speed GPR observations `delay_s` after each
-    window's end; returns (hook, list of delivered (t_start, t_end))."""
+def _gpr_schedule(synth, motion, estimator, *, every_s=1.0, window_s=1.0, delay_s=2.5, scale=1.0, sigma=0.01,
+                  noise_mps=0.0):
+    """A `before_sample` hook delivering mean-speed GPR observations (plus white noise of std
+    `noise_mps`) `delay_s` after each window's end; returns (hook, list of delivered (t_start, t_end))."""
+    rng = np.random.default_rng(11)
     n_every, n_window, n_delay = (
         int(round(x * S_NS / synth.IMU_DT_NS)) for x in (every_s, window_s, delay_s)
     )
@@ -31,7 +33,7 @@ def _gpr_schedule(synth, motion, estimator, *, every_s=1.0, window_s=1.0, delay_
         start = i - n_delay - n_window
         if start >= 2 * n_window and start % n_every == 0 and start + n_window < len(motion.t_ns):
             end = start + n_window
-            v = scale * float(np.mean(motion.speed_mps[start:end]))
+            v = scale * float(np.mean(motion.speed_mps[start:end])) + noise_mps * rng.normal()
             t_start, t_end = int(motion.t_ns[start]), int(motion.t_ns[end])
             if estimator.add_gpr(t_start, t_end, v, sigma**2):
                 delivered.append((t_start, t_end))
@@ -179,6 +181,39 @@ def test_gpr_corrects_a_wheel_scale_error_and_use_gpr_false_ignores_it(synth):
             assert estimator.counters["gpr_disabled"] == estimator.counters["gpr_accepted"] > 30
     assert results[False] > 1.0  # 5 % of ~37 m
     assert results[True] < 0.25 * results[False]
+
+
+def test_the_wheel_scale_calibrated_against_noisy_gpr_removes_the_wheels_radius_error(synth):
+    motion = synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.0), (57.0, 0.0, 0.05)])
+    results = {}
+    for scale_state in (True, False):
+        estimator = FusionEstimator(FusionConfig(wheel_scale_state=scale_state))
+        hook, _ = _gpr_schedule(synth, motion, estimator, every_s=0.5, window_s=0.5, delay_s=0.5, sigma=0.1,
+                                noise_mps=0.1)
+        # a trusted wheel (its 0.01 m/s floor per keyframe) reading 4 % short: no GPR factor outvotes it
+        updates = list(synth.feed(estimator, motion, wheel_scale=1 / 1.04, before_sample=hook))
+        i, last = updates[-1]
+        results[scale_state] = np.linalg.norm(last.estimate.p_odom_m - motion.relative_position(i, updates[0][0]))
+        scale, sigma = estimator.wheel_scale
+        if scale_state:
+            assert scale == pytest.approx(1.04, abs=3 * sigma) and sigma < 0.01
+            assert last.estimate.wheel_scale == scale
+        else:
+            assert (scale, last.estimate.wheel_scale) == (1.0, 1.0)
+    assert results[False] > 1.5  # 4 % of ~57 m
+    assert results[True] < 0.25 * results[False]
+
+
+def test_without_gpr_the_wheel_scale_stays_one_and_the_wheel_is_taken_as_read(synth):
+    motion = synth.synthesize(SHORT)
+    estimator = FusionEstimator(FusionConfig(use_gpr=False))
+    hook, _ = _gpr_schedule(synth, motion, estimator, scale=1.04)
+    updates = list(synth.feed(estimator, motion, wheel_scale=1 / 1.04, before_sample=hook))
+    assert estimator.counters["gpr_disabled"] > 5
+    assert estimator.wheel_scale == (1.0, FusionConfig().wheel_scale_prior_sigma)
+    assert all(u.estimate.wheel_scale == 1.0 for _, u in updates)
+    i, last = updates[-1]
+    assert last.estimate.v_body_mps[0] == pytest.approx(motion.speed_mps[i] / 1.04, abs=0.01)
 
 
 # -------------------------------------------------------------------------- trigger

@@ -25,6 +25,7 @@ from gpr_common.config import Config, param
 
 MODES = ("imu_we", "continuous", "intermittent")
 GATE_VARIANTS = ("hvs", "hv", "hs", "vs")
+GPR_SOURCES = ("network", "oracle")
 
 
 @dataclass(frozen=True)
@@ -63,3 +64,15 @@ class EvalConfig(Config):
                              unit="threads", lo=1, hi=64)
     plot_pairs: int = param(8, "B-scan pairs shown per sequence in the gate-decision plot", unit="pairs",
                             lo=2, hi=32)
+
+    # Analysis only (never a default): what GPR quality fusion needs, from labels instead of the network.
+    gpr_source: str = param(
+        "network", "distances fused in the GPR modes: GPR-OdomNet's, or (analysis only) an oracle made from each "
+        "pair's total-station label: |label| (1 + oracle_bias) + white noise of std oracle_noise_m, reported "
+        "with variance max(oracle_noise_m, 1 mm)^2 (`gpr_eval.pairs.oracle_pairs`)", choices=GPR_SOURCES,
+    )
+    oracle_bias: float = param(0.0, "oracle only: multiplicative scale bias of the distances (0.03: 3 % long)",
+                               lo=-0.5, hi=0.5)
+    oracle_noise_m: float = param(0.0, "oracle only: std of the white noise added to each pair's distance",
+                                  unit="m", lo=0.0, hi=1.0)
+    oracle_seed: int = param(0, "oracle only: noise seed (combined with the sequence name)", lo=0, hi=2**31 - 1)

@@ -17,6 +17,8 @@ does not cover gets sign 0 and is not fused (the node drops it as ``no_wheel_dir
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,6 +129,24 @@ def online_directions(
         d = direction.direction(int(t_prev_ns[i]), int(t_curr_ns[i]))
         out[i] = 0.0 if d is None else d
     return out
+
+
+ORACLE_MIN_SIGMA_M = 1e-3
+
+
+def oracle_pairs(table: PairTable, *, bias: float, noise_m: float, seed: int, name: str = "") -> PairTable:
+    """The table with GPR-OdomNet's distances replaced by an oracle made from the labels (analysis only).
+
+    Distance ``|true_m| (1 + bias) + N(0, noise_m²)`` (unlabelled pairs: NaN, never fused), reported
+    variance ``max(noise_m, ORACLE_MIN_SIGMA_M)²``; the noise draw depends on ``seed`` and ``name``
+    (the sequence), so every mode and graph variant of one sequence sees the same oracle.
+    """
+    rng = np.random.default_rng([int(seed), zlib.crc32(name.encode())])
+    noise = rng.normal(0.0, 1.0, len(table)) * noise_m
+    dist = np.abs(table.true_m) * (1.0 + bias) + noise
+    dist = np.where(table.valid & np.isfinite(table.true_m), dist, np.nan)
+    var = np.full(len(table), max(noise_m, ORACLE_MIN_SIGMA_M) ** 2)
+    return dataclasses.replace(table, dist_m=dist, variance_m2=var)
 
 
 def observations(table: PairTable, use: np.ndarray, *, latency_s: float) -> GprObservations:

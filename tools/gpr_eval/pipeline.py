@@ -10,6 +10,10 @@ networks on every pair, the pairs' directions and labels. Each mode is then one 
 - ``continuous``: the velocity of every pair the graph emits (odom node ``gate: false``);
 - ``intermittent``: only the pairs the gate (HVS-Net by default) marks salient (``gate: true``).
 
+For analysis only, ``EvalConfig.gpr_source: oracle`` fuses distances made from the pairs' labels
+with a chosen scale bias and noise instead of the network's (`gpr_eval.pairs.oracle_pairs`): what
+GPR quality the fusion graph needs (``bench/bench_gpr_oracle.py``).
+
 A GPR observation arrives when the pair's last trace and the preprocessing look-ahead are in,
 plus ``gpr_latency_s`` (`gpr_eval.pairs`), so the offline result predicts the online one. The
 configs are the nodes' own (`PipelineConfig`, optionally from the graph's parameters file);
@@ -32,7 +36,7 @@ from gpr_eval.ate import AteResult, position_ate, track_length_m
 from gpr_eval.config import GATE_VARIANTS, MODES, EvalConfig
 from gpr_eval.errors import EvalError, ModelsError
 from gpr_eval.feed import FusionRun, SensorStreams, run_fusion
-from gpr_eval.pairs import PairTable, emission_stamps, observations, online_directions
+from gpr_eval.pairs import PairTable, emission_stamps, observations, online_directions, oracle_pairs
 from gpr_fusion import FusionConfig
 from gpr_odom.config import LabelConfig, OdomConfig
 from gpr_odom.dataset import label_intervals
@@ -268,11 +272,13 @@ def _check_shape(what: str, model: tuple[int, int], pairs: tuple[int, ...]) -> N
                           f"{pairs[0]} x {pairs[1]} (window_traces / resample_rows)")
 
 
-def mode_unavailable(prepared: PreparedSequence, mode: str, gate_variant: str) -> str | None:
+def mode_unavailable(
+    prepared: PreparedSequence, mode: str, gate_variant: str, *, gpr_source: str = "network"
+) -> str | None:
     """Why a mode cannot run on this sequence (missing weights, no pairs), or None."""
     if mode == "imu_we":
         return None
-    if "odom" not in prepared.models:
+    if "odom" not in prepared.models and gpr_source == "network":
         return "no GPR-OdomNet weights" if len(prepared.pairs) else "no B-scan pairs"
     if mode == "intermittent" and gate_variant not in prepared.models:
         return f"no HVS-Net weights for the {gate_variant} gate"
@@ -289,8 +295,11 @@ def evaluate_prepared(
     skipped: dict[str, str] = {}
     stage = dict(prepared.stage_s)
     table = prepared.pairs
+    if ev.gpr_source == "oracle":  # analysis only: the fused distances (and the result's table) are the oracle's
+        table = oracle_pairs(table, bias=ev.oracle_bias, noise_m=ev.oracle_noise_m, seed=ev.oracle_seed,
+                             name=prepared.name)
     for mode in modes:
-        why = mode_unavailable(prepared, mode, ev.gate_variant)
+        why = mode_unavailable(prepared, mode, ev.gate_variant, gpr_source=ev.gpr_source)
         if why is not None:
             skipped[mode] = why
             continue
@@ -311,7 +320,7 @@ def evaluate_prepared(
         results[mode] = ModeResult(mode, run, ate, causal, 0 if gpr is None else len(gpr))
     return SequenceResult(
         name=prepared.name, site=prepared.site, folder=prepared.folder, duration_s=prepared.duration_s,
-        length_m=prepared.length_m, gt_t_ns=prepared.gt_t_ns, gt_p_m=prepared.gt_p_m, pairs=prepared.pairs,
+        length_m=prepared.length_m, gt_t_ns=prepared.gt_t_ns, gt_p_m=prepared.gt_p_m, pairs=table,
         modes=results, skipped=skipped, models=prepared.models, thresholds=prepared.thresholds, stage_s=stage,
         dropped_rows=prepared.dropped_rows,
     )

@@ -187,6 +187,18 @@ gpr_fusion:
     wheel_lateral_sigma_mps: 0.05
     # non-holonomic sigma of the vertical body velocity [m/s]; range 1e-06..10.0; default 0.05
     wheel_vertical_sigma_mps: 0.05
+    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR s stays 1. Worth it only with GPR whose scale bias is below the wheel's (about 1 %) and per-pair noise at most ~5 cm: off by default; default false
+    wheel_scale_state: false
+    # prior sigma of the wheel scale s (mean 1); range 1e-06..1.0; default 0.05
+    wheel_scale_prior_sigma: 0.05
+    # random-walk density of the wheel scale s [1/sqrt(s)]; range 0.0..1.0; default 0.0001
+    wheel_scale_random_walk: 0.0001
+    # GPR windows where the wheel's mean speed is below this carry no scale information [m/s]; range 0.0..10.0; default 0.1
+    wheel_scale_min_speed_mps: 0.1
+    # a GPR speed further than this many sigmas from s x wheel speed does not update s (0: no gate); range 0.0..1000.0; default 3.0
+    wheel_scale_gate_sigmas: 3.0
+    # wheel speeds kept to compare with late GPR windows [s]; range 0.1..600.0; default 10.0
+    wheel_scale_history_s: 10.0
     # wheel-speed variances above this are rejected [m^2/s^2]; range 1e-09..1000000.0; default 100.0
     wheel_max_variance: 100.0
     # wheel speeds above this are rejected [m/s]; range 0.1..100.0; default 10.0

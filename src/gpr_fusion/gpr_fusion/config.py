@@ -114,6 +114,26 @@ class FusionConfig(Config):
                                            unit="m/s", lo=1e-6, hi=10.0)
     wheel_vertical_sigma_mps: float = param(0.05, "non-holonomic sigma of the vertical body velocity",
                                             unit="m/s", lo=1e-6, hi=10.0)
+    wheel_scale_state: bool = param(
+        False, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
+        "use s x wheel speed (see wheel_scale.py); without GPR s stays 1. Worth it only with GPR whose scale bias "
+        "is below the wheel's (about 1 %) and per-pair noise at most ~5 cm: off by default",
+    )
+    wheel_scale_prior_sigma: float = param(0.05, "prior sigma of the wheel scale s (mean 1)", lo=1e-6, hi=1.0)
+    wheel_scale_random_walk: float = param(
+        1e-4, "random-walk density of the wheel scale s", unit="1/sqrt(s)", lo=0.0, hi=1.0
+    )
+    wheel_scale_min_speed_mps: float = param(
+        0.1, "GPR windows where the wheel's mean speed is below this carry no scale information", unit="m/s",
+        lo=0.0, hi=10.0,
+    )
+    wheel_scale_gate_sigmas: float = param(
+        3.0, "a GPR speed further than this many sigmas from s x wheel speed does not update s (0: no gate)",
+        lo=0.0, hi=1000.0,
+    )
+    wheel_scale_history_s: float = param(
+        10.0, "wheel speeds kept to compare with late GPR windows", unit="s", lo=0.1, hi=600.0
+    )
     wheel_max_variance: float = param(100.0, "wheel-speed variances above this are rejected", unit="m^2/s^2",
                                       lo=1e-9, hi=1e6)
     wheel_max_speed_mps: float = param(10.0, "wheel speeds above this are rejected", unit="m/s",

@@ -15,6 +15,10 @@ Factors, per keyframe interval (k-1, k]:
   t_mid between keyframes k-1 and k, nothing else. An interval without a GPR observation
   gets none: there is no interpolation across GPR gaps.
 
+Wheel scale (`wheel_scale_state`): the wheel factors use s x the wheel's speed, where s (its
+radius error) is calibrated against the GPR speeds beside the graph (`wheel_scale.py`); GPR
+factors alone cannot move it (white-noise wheel factors outvote them). Without GPR, s = 1.
+
 Trigger: a keyframe when N IMU samples have accumulated (stamp: the N-th sample's), or when
 `tick(now_ns)` finds the timer interval elapsed on the caller's (ROS) clock (stamp:
 max(now, newest IMU stamp)). `imu.py` says what an interval with little or no IMU gets.
@@ -84,6 +88,7 @@ from gpr_fusion.frames import pose_cov_ros, quat_xyzw, twist_cov_ros
 from gpr_fusion.imu import ImuInterval, preintegration_params
 from gpr_fusion.state import Estimate, ResetEvent, TrajectoryHistory, Update, UpdateStats
 from gpr_fusion.trigger import IMU_COUNT, TIMER, KeyframeTrigger
+from gpr_fusion.wheel_scale import WheelScaleFilter
 
 INIT = "init"
 RUNNING = "running"
@@ -180,6 +185,11 @@ class FusionEstimator:
         self._last_stats: UpdateStats | None = None
         self._last_output_ns: int | None = None
         self._gpr_dropped_since_update = 0
+        self._scale = WheelScaleFilter(
+            prior_sigma=c.wheel_scale_prior_sigma, random_walk=c.wheel_scale_random_walk,
+            history_s=c.wheel_scale_history_s, min_speed_mps=c.wheel_scale_min_speed_mps,
+            gate_sigmas=c.wheel_scale_gate_sigmas,
+        )
         self._begin_init()
 
     # ----------------------------------------------------------------------------- inputs
@@ -225,6 +235,7 @@ class FusionEstimator:
             return False
         self._counters["wheel_accepted"] += 1
         self._last_wheel = (t_ns, v)
+        self._scale.add_wheel(t_ns, v)
         if self._phase == INIT:
             if abs(v) <= self.config.init_still_speed_mps:
                 self._init_still_ns = t_ns
@@ -255,6 +266,8 @@ class FusionEstimator:
         if not self.config.use_gpr:
             self._counters["gpr_disabled"] += 1
             return False
+        if self.config.wheel_scale_state:
+            self._scale.add_gpr(t_start_ns, t_end_ns, v, var)
         if self._phase == INIT or len(self._gpr_pending) >= self.config.gpr_max_pending:
             self._counters["gpr_dropped"] += 1
             self._gpr_dropped_since_update += 1
@@ -306,6 +319,11 @@ class FusionEstimator:
         return self._last_stats
 
     @property
+    def wheel_scale(self) -> tuple[float, float]:
+        """The wheel-speed scale s applied to new wheel factors and its sigma (1 and the prior without GPR)."""
+        return self._scale.scale, self._scale.sigma
+
+    @property
     def smoother(self) -> gtsam.IncrementalFixedLagSmoother | None:
         """The underlying smoother (read it, do not update it), None while initialising."""
         return self._smoother
@@ -339,6 +357,7 @@ class FusionEstimator:
             gyro_bias_radps=s.bias.gyroscope(),
             accel_bias_mps2=s.bias.accelerometer(),
             propagated=True,
+            wheel_scale=self._scale.scale,
         )
         self._last_output_ns = t_ns
         return out
@@ -497,7 +516,8 @@ class FusionEstimator:
         sigma_fwd = max(c.wheel_forward_sigma_scale * math.sqrt(sum(w[2] for w in used) / n),
                         c.wheel_forward_sigma_min_mps)
         sigmas = np.array([sigma_fwd, c.wheel_lateral_sigma_mps, c.wheel_vertical_sigma_mps])
-        graph.add(wheel_factor((X(i), X(k)), (V(i), V(k)), alpha, sum(w[1] for w in used) / n, sigmas))
+        v_wheel = self._scale.scale * sum(w[1] for w in used) / n
+        graph.add(wheel_factor((X(i), X(k)), (V(i), V(k)), alpha, v_wheel, sigmas))
         return len(used)
 
     def _smoother_stamp(self, t_ns: int) -> float:
@@ -607,6 +627,7 @@ class FusionEstimator:
             twist_cov_ros=twist_cov,
             gyro_bias_radps=bias.gyroscope(),
             accel_bias_mps2=bias.accelerometer(),
+            wheel_scale=self._scale.scale,
         )
         self._state = _Keyframe(k, t_ns, t_s, pose, velocity, bias)
         self._last_covs = covs
@@ -677,6 +698,7 @@ class FusionEstimator:
             self._history = _HistoryBuffer()
             self._last_wheel = None
             self._last_output_ns = None
+            self._scale.reset()
             for gate in self._gates.values():
                 gate.clear()
         elif self._state is not None:

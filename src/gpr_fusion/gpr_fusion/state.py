@@ -22,7 +22,8 @@ class Estimate:
     [x y z roll pitch yaw] with the translation block in the odom frame and the rotation block
     about the body axes, `twist_cov_ros` (6, 6) body frame [vx vy vz wx wy wz]. Covariances are
     NaN when covariance computation is off. `propagated` is True for IMU-rate predictions
-    between updates (their covariance is the last keyframe's).
+    between updates (their covariance is the last keyframe's). `wheel_scale`: the estimated
+    ratio of true forward speed to the wheel's reading (1 where it is not estimated).
     """
 
     t_ns: int
@@ -36,6 +37,7 @@ class Estimate:
     gyro_bias_radps: np.ndarray
     accel_bias_mps2: np.ndarray
     propagated: bool = False
+    wheel_scale: float = 1.0
 
     def __post_init__(self) -> None:
         for name in (

@@ -9,6 +9,9 @@ from gpr_eval.feed import GprObservations, SensorStreams, run_fusion
 from gpr_fusion import FusionConfig
 
 T0_NS = 1_600_000_000 * 10**9
+#: the cart below never moves: the start-up window stays at its minimum instead of growing while the wheel stands
+IMU_WE = FusionConfig(use_gpr=False, init_max_imu_samples=200)
+WITH_GPR = FusionConfig(use_gpr=True, init_max_imu_samples=200)
 
 
 def standing_cart(duration_s: float = 6.0, *, imu_gap_s: tuple[float, float] | None = None) -> SensorStreams:
@@ -28,7 +31,7 @@ def standing_cart(duration_s: float = 6.0, *, imu_gap_s: tuple[float, float] | N
 
 
 def test_with_a_steady_imu_every_keyframe_comes_from_the_imu_count_and_is_published_once():
-    run = run_fusion(standing_cart(), None, FusionConfig(use_gpr=False))
+    run = run_fusion(standing_cart(), None, IMU_WE)
     assert run.counters["keyframes_timer"] == 0
     assert run.causal_t_ns.size == run.counters["keyframes"]
     assert (np.diff(run.causal_t_ns) > 0).all()
@@ -36,7 +39,7 @@ def test_with_a_steady_imu_every_keyframe_comes_from_the_imu_count_and_is_publis
 
 
 def test_during_an_imu_gap_the_timer_on_the_replayed_clock_makes_keyframes():
-    run = run_fusion(standing_cart(imu_gap_s=(3.0, 3.6)), None, FusionConfig(use_gpr=False))
+    run = run_fusion(standing_cart(imu_gap_s=(3.0, 3.6)), None, IMU_WE)
     assert run.counters["keyframes_timer"] >= 1
     t = (run.causal_t_ns - T0_NS) * 1e-9
     inside = t[(t > 3.0) & (t < 3.6)]
@@ -46,8 +49,8 @@ def test_during_an_imu_gap_the_timer_on_the_replayed_clock_makes_keyframes():
 
 def test_the_timer_checks_follow_the_configured_period():
     streams = standing_cart(imu_gap_s=(3.0, 3.6))
-    slow = run_fusion(streams, None, FusionConfig(use_gpr=False), EvalConfig(fusion_timer_period_s=0.2))
-    fast = run_fusion(streams, None, FusionConfig(use_gpr=False), EvalConfig(fusion_timer_period_s=0.02))
+    slow = run_fusion(streams, None, IMU_WE, EvalConfig(fusion_timer_period_s=0.2))
+    fast = run_fusion(streams, None, IMU_WE, EvalConfig(fusion_timer_period_s=0.02))
     t_slow = slow.causal_t_ns[(slow.causal_t_ns > T0_NS + 3 * 10**9) & (slow.causal_t_ns < T0_NS + 36 * 10**8)]
     assert t_slow.size >= 1 and ((t_slow - T0_NS) % 200_000_000 < 20_000_000).all()  # on (or just after) the grid
     assert fast.counters["keyframes_timer"] >= slow.counters["keyframes_timer"]
@@ -58,7 +61,7 @@ def test_gpr_observations_reach_the_estimator_and_are_used_when_their_keyframes_
     mids = T0_NS + np.arange(3, 7, dtype=np.int64) * 10**9
     gpr = GprObservations(arrival_ns=mids + 2 * 10**9, t_start_ns=mids - 200_000_000, t_end_ns=mids + 200_000_000,
                           v_fwd_mps=np.zeros(4), variance_m2ps2=np.full(4, 1e-3))
-    run = run_fusion(streams, gpr, FusionConfig(use_gpr=True))
+    run = run_fusion(streams, gpr, WITH_GPR)
     assert run.gpr_fed == 4
     assert run.counters["gpr_accepted"] == 4
     assert run.counters["gpr_used"] == 4
@@ -66,7 +69,7 @@ def test_gpr_observations_reach_the_estimator_and_are_used_when_their_keyframes_
 
 def test_the_same_streams_give_the_same_trajectory_twice():
     streams = standing_cart(imu_gap_s=(2.0, 2.4))
-    a = run_fusion(streams, None, FusionConfig(use_gpr=False))
-    b = run_fusion(streams, None, FusionConfig(use_gpr=False))
+    a = run_fusion(streams, None, IMU_WE)
+    b = run_fusion(streams, None, IMU_WE)
     np.testing.assert_array_equal(a.causal_t_ns, b.causal_t_ns)
     np.testing.assert_array_equal(a.smoothed.p_odom_m, b.smoothed.p_odom_m)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gpr_eval.pairs import NEVER, PairTable, emission_stamps, observations, online_directions
+from gpr_eval.pairs import NEVER, PairTable, emission_stamps, observations, online_directions, oracle_pairs
 from gpr_preproc import PreprocConfig, StreamingPreprocessor, make_pairs
 
 T0_NS = 1_600_000_000 * 10**9
@@ -95,6 +95,28 @@ def test_pairs_never_emitted_unsigned_or_without_an_estimate_give_no_observation
     obs = observations(tab, use, latency_s=0.0)
     assert len(obs) == 1
     assert obs.t_start_ns[0] == tab.t_prev_ns[3]
+
+
+def test_the_oracle_is_the_scaled_label_magnitude_with_its_noise_and_reported_variance():
+    tab = table(4000)
+    tab.true_m[::2] = -0.3  # backwards pairs: the oracle is unsigned, like the network
+    tab.valid[3] = False
+    tab.true_m[5] = np.nan
+    exact = oracle_pairs(tab, bias=0.03, noise_m=0.0, seed=0, name="a")
+    expected = np.abs(tab.true_m) * 1.03
+    expected[3] = np.nan
+    np.testing.assert_allclose(exact.dist_m, expected)
+    np.testing.assert_allclose(exact.variance_m2, 1e-3**2)
+    assert exact.true_m is tab.true_m and exact.sign is tab.sign
+    noisy = oracle_pairs(tab, bias=0.0, noise_m=0.05, seed=0, name="a")
+    err = noisy.dist_m - np.abs(tab.true_m)
+    ok = np.isfinite(err)
+    assert ok.sum() == 3998 and abs(err[ok].mean()) < 0.005 and err[ok].std() == pytest.approx(0.05, rel=0.05)
+    np.testing.assert_allclose(noisy.variance_m2, 0.05**2)
+    again = oracle_pairs(tab, bias=0.0, noise_m=0.05, seed=0, name="a")
+    other = oracle_pairs(tab, bias=0.0, noise_m=0.05, seed=0, name="b")
+    np.testing.assert_array_equal(again.dist_m, noisy.dist_m)
+    assert not np.allclose(other.dist_m[ok], noisy.dist_m[ok])
 
 
 def test_signed_displacement_falls_back_to_the_encoders_sign_where_the_node_had_none():

@@ -64,3 +64,14 @@ def test_computing_covariances_offline_does_not_change_the_estimates(evaluated, 
     with_cov = evaluate_prepared(prepare_sequence(short_sequence, cfg, random_models), cfg, modes=("continuous",))
     np.testing.assert_array_equal(with_cov.modes["continuous"].run.smoothed.p_odom_m,
                                   evaluated.modes["continuous"].run.smoothed.p_odom_m)
+
+
+def test_an_oracle_run_needs_no_odometry_weights_and_fuses_the_scaled_labels(short_sequence, tmp_path):
+    bare = ModelPaths(odom=tmp_path / "none.pt", saliency_dir=tmp_path)
+    cfg = PipelineConfig(eval=EvalConfig(gpr_source="oracle", oracle_bias=0.02))
+    result = evaluate_prepared(prepare_sequence(short_sequence, cfg, bare), cfg, modes=("imu_we", "continuous"))
+    assert set(result.modes) == {"imu_we", "continuous"} and result.skipped == {}
+    p = result.pairs
+    labelled = p.valid & np.isfinite(p.true_m)
+    np.testing.assert_allclose(p.dist_m[labelled], 1.02 * np.abs(p.true_m[labelled]))
+    assert result.modes["continuous"].run.counters["gpr_used"] > 50

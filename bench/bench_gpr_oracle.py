@@ -1,0 +1,161 @@
+"""Analysis: what GPR quality the fusion graph needs to cut the wheel encoder's drift.
+
+Run: ``python bench/bench_gpr_oracle.py [--biases 0 0.01 0.03 0.05] [--noises 0 0.05 0.1]
+[--graph old:wheel_scale_state=false --graph new:wheel_scale_state=true] [--out /tmp/oracle.json]``
+(from the repository root; the benchmark's test split, generated into data/benchmark when missing).
+
+Every test sequence is prepared once (preprocessing and both networks; cached in ``--cache``).
+Then, per graph variant (``NAME:field=value,...`` over `FusionConfig`), it runs IMU+WE once and
+continuous fusion with every oracle (``EvalConfig.gpr_source: oracle``: each pair's total-station
+label times ``1 + bias`` plus white noise of std ``noise``, reported with that variance), plus
+continuous and intermittent fusion with the network's distances. Two reference rows bound the
+wheel's share of the drift: IMU+WE with the wheel's (hidden, synthetic) radius error removed, and
+with the wheel reading the true forward speed.
+Prints Weighted-ATE per site and overall and writes every number to ``--out``.
+One fusion run per sequence at a time: ~3 s each on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pickle
+import sys
+import time
+from pathlib import Path
+
+SITES = ("gates_g", "nsh_b", "nsh_h")
+
+
+def _parse_graph(text: str) -> tuple[str, dict[str, object]]:
+    name, _, rest = text.partition(":")
+    fields: dict[str, object] = {}
+    for item in filter(None, rest.split(",")):
+        key, _, value = item.partition("=")
+        fields[key] = json.loads(value) if value not in ("true", "false") else value == "true"
+    return name, fields
+
+
+def _test_folders(data_dir: Path) -> list[Path]:
+    from gpr_sim.benchmark import load_benchmark
+    from gpr_sim.sequence import sequence_name, simulate_to
+
+    out = []
+    for entry in load_benchmark().select(split="test"):
+        folder = data_dir / sequence_name(entry.config())
+        out.append(folder if folder.is_dir() else simulate_to(data_dir, entry.config()))
+    return out
+
+
+def _prepared(folders: list[Path], cache: Path) -> list:
+    from gpr_eval.pipeline import PipelineConfig, prepare_sequence
+
+    names = [f.name for f in folders]
+    if cache.is_file():
+        with cache.open("rb") as fh:
+            stored = pickle.load(fh)  # noqa: S301 - our own cache file
+        if [p.name for p in stored] == names:
+            return stored
+    out = []
+    for f in folders:
+        print(f"preparing {f.name}", file=sys.stderr)
+        out.append(dataclasses.replace(prepare_sequence(f, PipelineConfig()), bscan=[]))
+    with cache.open("wb") as fh:
+        pickle.dump(out, fh)
+    return out
+
+
+def _wheel_corrected(prepared, *, exact: bool) -> object:  # noqa: ANN001 - gpr_eval.pipeline.PreparedSequence
+    """The sequence with the wheel's radius error removed (synthetic truth: reading = rolled / (1 + e)),
+    or (``exact``) with the wheel reading the true forward body speed (no scale error, slip or quantization)."""
+    import numpy as np
+
+    from gpr_sim.truth import load_truth
+
+    truth = load_truth(prepared.folder)
+    s = prepared.streams
+    if exact:
+        v = np.interp(s.wheel_t_ns.astype(float), truth.t_ns.astype(float), truth.v_body_mps[:, 0])
+    else:
+        v = s.wheel_v_mps * (1.0 + float(truth.wheel_scale_error))
+    return dataclasses.replace(prepared, streams=dataclasses.replace(s, wheel_v_mps=v))
+
+
+def _weighted(ates: list[tuple[str, float, float]]) -> dict[str, float]:
+    from gpr_eval.ate import weighted_ate
+
+    out = {}
+    for group in (*SITES, "overall"):
+        sel = [(a, w) for site, a, w in ates if group in ("overall", site)]
+        if sel:
+            out[group] = round(float(weighted_ate([a for a, _ in sel], [w for _, w in sel])), 4)
+    return out
+
+
+def _run(prepared: list, config, mode: str) -> dict:  # noqa: ANN001 - PipelineConfig
+    from gpr_eval.pipeline import evaluate_prepared
+
+    ates, per_seq, resets = [], {}, 0
+    for p in prepared:
+        r = evaluate_prepared(p, config, modes=(mode,))
+        m = r.modes[mode]
+        ates.append((p.site, m.ate.ate_m, p.length_m))
+        per_seq[p.name] = round(float(m.ate.ate_m), 4)
+        resets += m.run.counters["resets"]
+    return {"weighted_ate_m": _weighted(ates), "sequences": per_seq, "resets": resets}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--biases", nargs="+", type=float, default=[0.0, 0.01, 0.03, 0.05])
+    parser.add_argument("--noises", nargs="+", type=float, default=[0.0, 0.05, 0.1], metavar="M")
+    parser.add_argument("--graph", action="append", default=None, metavar="NAME:FIELD=VALUE,...",
+                        help="a fusion graph variant (repeatable; default: the current defaults, 'default:')")
+    parser.add_argument("--no-network", action="store_true", help="skip the network rows")
+    parser.add_argument("--no-reference", action="store_true", help="skip the wheel-corrected reference rows")
+    parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"))
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/gpr_oracle_prepared.pkl"))
+    parser.add_argument("--out", type=Path, default=Path("/tmp/gpr_oracle.json"))
+    args = parser.parse_args()
+
+    from gpr_eval.config import EvalConfig
+    from gpr_eval.pipeline import PipelineConfig
+    from gpr_fusion import FusionConfig
+
+    prepared = _prepared(_test_folders(args.data_dir), args.cache)
+    rows: list[dict] = []
+
+    def row(graph: str, source: str, mode: str, result: dict, **extra: float) -> None:
+        rows.append({"graph": graph, "source": source, "mode": mode, **extra, **result})
+        w = result["weighted_ate_m"]
+        label = " ".join(f"{k}={v:g}" for k, v in extra.items())
+        print(f"{graph:<10} {source:<8} {mode:<13} {label:<22} overall {w['overall']:.3f}  "
+              + "  ".join(f"{s} {w[s]:.3f}" for s in SITES if s in w) + f"  resets {result['resets']}", flush=True)
+
+    for text in args.graph or ["default:"]:
+        graph, fields = _parse_graph(text)
+        fusion = FusionConfig().replace(**fields)
+        t0 = time.perf_counter()
+        base = PipelineConfig(fusion=fusion)
+        row(graph, "-", "imu_we", _run(prepared, base, "imu_we"))
+        if not args.no_reference:
+            for exact in (False, True):
+                fixed = [_wheel_corrected(p, exact=exact) for p in prepared]
+                row(graph, "-", "imu_we", _run(fixed, base, "imu_we"), **{"wheel_exact" if exact else
+                                                                           "wheel_scale_fixed": 1})
+        if not args.no_network:
+            for mode in ("continuous", "intermittent"):
+                row(graph, "network", mode, _run(prepared, base, mode))
+        for bias in args.biases:
+            for noise in args.noises:
+                ev = EvalConfig(gpr_source="oracle", oracle_bias=bias, oracle_noise_m=noise)
+                row(graph, "oracle", "continuous", _run(prepared, PipelineConfig(eval=ev, fusion=fusion),
+                                                         "continuous"), bias=bias, noise_m=noise)
+        print(f"({graph}: {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    args.out.write_text(json.dumps({"rows": rows}, indent=1))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

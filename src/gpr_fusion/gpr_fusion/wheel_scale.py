@@ -1,0 +1,99 @@
+"""The wheel encoder's speed scale, calibrated against GPR: a scalar Kalman filter beside the graph.
+
+The encoder's dominant error is its wheel-radius scale, constant for long stretches. In the graph
+its 10 Hz wheel factors treat their error as white noise, so any number of them agree on the
+wrong scale and outweigh every GPR factor (2.5 Hz, ~10x larger sigma) by orders of magnitude. This
+filter estimates s = true forward speed / wheel reading from each GPR observation and the wheel's
+mean speed over the same window:
+
+    v_gpr = s * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
+
+and the graph's wheel factors use s * v_wheel. Without GPR nothing updates s: it stays 1 (the
+wheel as read). Bounded cost: O(1) per observation plus a wheel history of `history_s`.
+
+Chosen over a scale variable in the factor graph (tried: one per keyframe, per block, per minute,
+each wheel factor constraining forward = S x wheel speed): that variable, shared by the wheel
+factors of the whole window, made the fixed-lag smoother re-eliminate the window about once per
+lag (3-minute bench_fusion run: p99 update 22-43 ms instead of 4 ms).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections import deque
+
+import numpy as np
+
+
+class WheelScaleFilter:
+    """Scale s of the wheel speed (prior 1 +- `prior_sigma`) from GPR speeds over windows.
+
+    `add_wheel(t_ns, v)` keeps the wheel speeds of the last `history_s`; `add_gpr(t0, t1, v, var)`
+    updates s with a GPR speed over [t0, t1] where the wheel's mean speed there is at least
+    `min_speed_mps` (else no scale information); innovations beyond `gate_sigmas` (0: none) are
+    refused. Stamps are int ns.
+    """
+
+    def __init__(
+        self, *, prior_sigma: float, random_walk: float, history_s: float, min_speed_mps: float, gate_sigmas: float
+    ) -> None:
+        self.prior_sigma = float(prior_sigma)
+        self.random_walk = float(random_walk)
+        self.history_ns = int(round(history_s * 1e9))
+        self.min_speed_mps = float(min_speed_mps)
+        self.gate_sigmas = float(gate_sigmas)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the prior; the wheel history is cleared."""
+        self.scale = 1.0
+        self.variance = self.prior_sigma**2
+        self.used = self.refused = 0
+        self._t_ns: int | None = None
+        self._wheel_t: deque[int] = deque()
+        self._wheel_v: deque[float] = deque()
+
+    @property
+    def sigma(self) -> float:
+        """Standard deviation of the scale estimate."""
+        return math.sqrt(self.variance)
+
+    def add_wheel(self, t_ns: int, v_mps: float) -> None:
+        """One wheel speed (stamps increasing)."""
+        self._wheel_t.append(int(t_ns))
+        self._wheel_v.append(float(v_mps))
+        while self._wheel_t and self._wheel_t[0] < t_ns - self.history_ns:
+            self._wheel_t.popleft()
+            self._wheel_v.popleft()
+
+    def wheel_mean_mps(self, t_start_ns: int, t_end_ns: int) -> float | None:
+        """Mean wheel speed of the samples in (t_start, t_end], None when the history holds none."""
+        stamps = self._wheel_t
+        if not stamps or stamps[0] > t_start_ns or stamps[-1] < t_end_ns:
+            return None
+        lo = bisect.bisect_right(stamps, t_start_ns)
+        hi = bisect.bisect_right(stamps, t_end_ns)
+        if hi <= lo:
+            return None
+        return float(np.mean([self._wheel_v[j] for j in range(lo, hi)]))
+
+    def add_gpr(self, t_start_ns: int, t_end_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
+        """Update s with one GPR speed; True when it was used."""
+        v_wheel = self.wheel_mean_mps(t_start_ns, t_end_ns)
+        if v_wheel is None or abs(v_wheel) < self.min_speed_mps:
+            return False
+        variance = self.variance
+        if self._t_ns is not None and t_end_ns > self._t_ns:
+            variance += self.random_walk**2 * (t_end_ns - self._t_ns) * 1e-9
+        innovation = float(v_fwd_mps) - self.scale * v_wheel
+        s_var = v_wheel**2 * variance + float(variance_m2ps2)
+        if self.gate_sigmas > 0.0 and innovation**2 > self.gate_sigmas**2 * s_var:
+            self.refused += 1
+            return False
+        gain = variance * v_wheel / s_var
+        self.scale += gain * innovation
+        self.variance = (1.0 - gain * v_wheel) * variance
+        self._t_ns = t_end_ns if self._t_ns is None else max(self._t_ns, t_end_ns)
+        self.used += 1
+        return True

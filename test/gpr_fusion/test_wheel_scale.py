@@ -1,0 +1,62 @@
+"""The wheel-scale filter against hand-computed Kalman updates."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gpr_fusion.wheel_scale import WheelScaleFilter
+
+S_NS = 1_000_000_000
+T0_NS = 1_700_000_000 * S_NS
+
+
+def _filter(**kw) -> WheelScaleFilter:
+    args = dict(prior_sigma=0.05, random_walk=0.0, history_s=10.0, min_speed_mps=0.1, gate_sigmas=0.0) | kw
+    return WheelScaleFilter(**args)
+
+
+def _wheel(f: WheelScaleFilter, v_mps: float, seconds: float = 5.0) -> None:
+    for j in range(int(seconds * 50) + 1):  # 50 Hz
+        f.add_wheel(T0_NS + j * S_NS // 50, v_mps)
+
+
+def test_one_gpr_speed_moves_the_scale_by_the_kalman_gain():
+    f = _filter()
+    _wheel(f, 0.5)
+    assert f.add_gpr(T0_NS + S_NS, T0_NS + 2 * S_NS, 0.52, 0.01**2)
+    p0, h = 0.05**2, 0.5
+    gain = p0 * h / (h * h * p0 + 0.01**2)
+    assert f.scale == pytest.approx(1.0 + gain * (0.52 - 0.5))
+    assert f.variance == pytest.approx((1.0 - gain * h) * p0)
+
+
+def test_many_noisy_gpr_speeds_converge_to_the_wheels_radius_error():
+    f = _filter(random_walk=1e-4)
+    _wheel(f, 0.6, seconds=10.0)
+    rng = np.random.default_rng(0)
+    for _ in range(400):  # 0.4 s windows, 0.1 m/s noise: about 0.16 / sqrt(400) = 0.8 % per observation set
+        f.add_gpr(T0_NS + S_NS, T0_NS + S_NS + 400_000_000, 0.6 * 1.03 + rng.normal(0.0, 0.1), 0.1**2)
+    assert f.used == 400
+    assert f.scale == pytest.approx(1.03, abs=3 * f.sigma) and f.sigma < 0.01
+
+
+def test_standstill_windows_outside_the_history_and_outliers_leave_the_scale_alone():
+    f = _filter(gate_sigmas=3.0)
+    _wheel(f, 0.05)
+    assert not f.add_gpr(T0_NS + S_NS, T0_NS + 2 * S_NS, 0.05, 1e-4)  # below min_speed: no scale information
+    _wheel(f, 0.5)
+    assert not f.add_gpr(T0_NS - 2 * S_NS, T0_NS - S_NS, 0.5, 1e-4)  # before the history
+    assert not f.add_gpr(T0_NS + S_NS, T0_NS + 2 * S_NS, 0.9, 1e-4)  # 80 % off: beyond the gate
+    assert (f.scale, f.variance, f.used, f.refused) == (1.0, 0.05**2, 0, 1)
+
+
+def test_the_random_walk_grows_the_variance_between_updates_and_reset_returns_to_the_prior():
+    f = _filter(random_walk=1e-3)
+    _wheel(f, 0.5)
+    f.add_gpr(T0_NS, T0_NS + S_NS, 0.5, 1e-4)
+    after_first = f.variance
+    f.add_gpr(T0_NS + 3 * S_NS, T0_NS + 5 * S_NS, 0.5, 1e9)  # an uninformative observation 4 s later
+    assert f.variance == pytest.approx(after_first + 1e-6 * 4.0, rel=1e-6)
+    f.reset()
+    assert (f.scale, f.used) == (1.0, 0) and math.isclose(f.sigma, 0.05)
