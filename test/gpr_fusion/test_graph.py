@@ -255,6 +255,34 @@ def test_the_start_up_window_stops_growing_at_its_maximum(synth):
     assert updates[0][0] == 299
 
 
+@pytest.mark.parametrize("stationary", [True, False])
+def test_a_standstill_measures_a_gyro_bias_that_moved_since_the_start(synth, motions, stationary):
+    from dataclasses import replace
+
+    motion = motions["stop"]  # stands 20-30 s
+    gyro = motion.gyro_radps.copy()
+    gyro[motion.t_ns >= motion.t_ns[0] + 10 * S_NS, 2] += 2e-3  # the yaw-rate bias steps at 10 s
+    estimator = FusionEstimator(FusionConfig(stationary_gyro_bias=stationary))
+    updates = list(synth.feed(estimator, replace(motion, gyro_radps=gyro)))
+    end_of_stop = [u for i, u in updates if i < motion.index_of(motion.t_ns[0] + 30 * S_NS)][-1]
+    error_radps = abs(end_of_stop.estimate.gyro_bias_radps[2] - 2e-3)
+    if stationary:
+        assert error_radps < 2e-4
+        assert estimator.counters["stationary_updates"] > 50 and estimator.counters["stationary_skipped_rate"] == 0
+    else:
+        assert error_radps > 1e-3 and estimator.counters["stationary_updates"] == 0
+
+
+def test_turning_in_place_is_not_taken_for_a_standstill(synth):
+    motion = synth.synthesize([(2.0, 0.0, 0.0), (5.0, 0.0, 0.3), (1.0, 0.0, 0.0)])  # the wheel reads 0 throughout
+    estimator = FusionEstimator()
+    updates = list(synth.feed(estimator, motion))
+    first = updates[0][1]
+    assert first.stats.imu_samples < 410  # the start-up window closed when the turn began, not at its maximum
+    assert estimator.counters["stationary_skipped_rate"] > 20
+    assert abs(updates[-1][1].estimate.gyro_bias_radps[2]) < 1e-3
+
+
 def test_the_timer_makes_keyframes_through_an_imu_dropout_and_tracking_survives_it(synth, motions):
     motion = motions["straight"]
     mask = np.ones(len(motion.t_ns), dtype=bool)

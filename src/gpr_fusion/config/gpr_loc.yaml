@@ -199,6 +199,10 @@ gpr_fusion:
     wheel_scale_gate_sigmas: 3.0
     # wheel speeds kept to compare with late GPR windows [s]; range 0.1..600.0; default 10.0
     wheel_scale_history_s: 10.0
+    # at a standstill (every wheel reading of a keyframe interval at or below still_speed_mps) the interval's mean gyro measures the gyro bias (zero angular-rate update); default true
+    stationary_gyro_bias: true
+    # no stationary update when the mean gyro differs from the current bias by more than this (turning in place) [rad/s]; range 0.0..10.0; default 0.02
+    stationary_max_rate_radps: 0.02
     # wheel-speed variances above this are rejected [m^2/s^2]; range 1e-09..1000000.0; default 100.0
     wheel_max_variance: 100.0
     # wheel speeds above this are rejected [m/s]; range 0.1..100.0; default 10.0
@@ -219,8 +223,8 @@ gpr_fusion:
     init_imu_samples: 200
     # while the wheel encoder reads standstill, the start-up window grows up to this many IMU samples (a longer gyro-bias average); it closes at the first wheel motion [samples]; range 1..1000000; default 2000
     init_max_imu_samples: 2000
-    # wheel speed at or below which the cart counts as standing during start-up [m/s]; range 0.0..1.0; default 0.005
-    init_still_speed_mps: 0.005
+    # wheel speed at or below which the cart counts as standing (start-up window, stationary gyro bias) [m/s]; range 0.0..1.0; default 0.005
+    still_speed_mps: 0.005
     # per-axis accel std below which the start-up window counts as static [m/s^2]; range 0.0..10.0; default 0.4
     init_static_accel_std_mps2: 0.4
     # per-axis gyro std below which the start-up window counts as static [rad/s]; range 0.0..10.0; default 0.1

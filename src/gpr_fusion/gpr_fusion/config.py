@@ -134,6 +134,14 @@ class FusionConfig(Config):
     wheel_scale_history_s: float = param(
         10.0, "wheel speeds kept to compare with late GPR windows", unit="s", lo=0.1, hi=600.0
     )
+    stationary_gyro_bias: bool = param(
+        True, "at a standstill (every wheel reading of a keyframe interval at or below still_speed_mps) the "
+        "interval's mean gyro measures the gyro bias (zero angular-rate update)",
+    )
+    stationary_max_rate_radps: float = param(
+        0.02, "no stationary update when the mean gyro differs from the current bias by more than this (turning "
+        "in place)", unit="rad/s", lo=0.0, hi=10.0,
+    )
     wheel_max_variance: float = param(100.0, "wheel-speed variances above this are rejected", unit="m^2/s^2",
                                       lo=1e-9, hi=1e6)
     wheel_max_speed_mps: float = param(10.0, "wheel speeds above this are rejected", unit="m/s",
@@ -159,9 +167,9 @@ class FusionConfig(Config):
         2000, "while the wheel encoder reads standstill, the start-up window grows up to this many IMU samples "
         "(a longer gyro-bias average); it closes at the first wheel motion", unit="samples", lo=1, hi=1000000,
     )
-    init_still_speed_mps: float = param(
-        0.005, "wheel speed at or below which the cart counts as standing during start-up", unit="m/s",
-        lo=0.0, hi=1.0,
+    still_speed_mps: float = param(
+        0.005, "wheel speed at or below which the cart counts as standing (start-up window, stationary gyro bias)",
+        unit="m/s", lo=0.0, hi=1.0,
     )
     init_static_accel_std_mps2: float = param(
         0.4, "per-axis accel std below which the start-up window counts as static", unit="m/s^2",

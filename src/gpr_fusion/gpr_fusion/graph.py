@@ -94,6 +94,8 @@ INIT = "init"
 RUNNING = "running"
 
 _WHEEL_FOR_INIT_NS = 500_000_000  # a wheel sample this recent sets the initial speed
+_RECENT_GYRO_SAMPLES = 40  # the start-up window's last samples compared with its mean (0.2 s at 200 Hz)
+_FREE_ACCEL_BIAS_SIGMA = 1e3  # m/s^2: a stationary update says nothing about the accelerometer bias
 
 
 class _HistoryBuffer:
@@ -237,7 +239,7 @@ class FusionEstimator:
         self._last_wheel = (t_ns, v)
         self._scale.add_wheel(t_ns, v)
         if self._phase == INIT:
-            if abs(v) <= self.config.init_still_speed_mps:
+            if abs(v) <= self.config.still_speed_mps:
                 self._init_still_ns = t_ns
             return False
         if t_ns <= self._state.t_ns:
@@ -411,7 +413,12 @@ class FusionEstimator:
         if len(self._init_samples) >= c.init_max_imu_samples or self._last_wheel is None:
             return False
         t_wheel_ns, v_mps = self._last_wheel
-        return abs(t_ns - t_wheel_ns) <= _WHEEL_FOR_INIT_NS and abs(v_mps) <= c.init_still_speed_mps
+        if abs(t_ns - t_wheel_ns) > _WHEEL_FOR_INIT_NS or abs(v_mps) > c.still_speed_mps:
+            return False
+        # turning in place leaves the wheel still: the recent gyro must agree with the window's mean
+        recent = np.mean([s[2] for s in self._init_samples[-_RECENT_GYRO_SAMPLES:]], axis=0)
+        window = np.mean([s[2] for s in self._init_samples], axis=0)
+        return bool(np.linalg.norm(recent - window) <= c.stationary_max_rate_radps)
 
     def _initialize(self) -> Update | None:
         """The first keyframe from the start-up window.
@@ -487,7 +494,10 @@ class FusionEstimator:
         values.insert(V(k), np.asarray(nav.velocity()))
         values.insert(B(k), prev.bias)
 
+        standing = self._standing_between(prev.t_ns, t_ns)
         n_wheel = self._add_wheel_factor(graph, prev, k, t_ns)
+        if standing and not imu_gap and interval.n_samples >= 2:
+            self._add_stationary_bias_factor(graph, prev, k, interval, (t_ns - prev.t_ns) * 1e-9)
         t_s = self._smoother_stamp(t_ns)
         self._window.append((t_ns, k, t_s))
         self._marginalise_before(t_s - c.smoother_lag_s)
@@ -519,6 +529,29 @@ class FusionEstimator:
         v_wheel = self._scale.scale * sum(w[1] for w in used) / n
         graph.add(wheel_factor((X(i), X(k)), (V(i), V(k)), alpha, v_wheel, sigmas))
         return len(used)
+
+    def _standing_between(self, t0_ns: int, t1_ns: int) -> bool:
+        """Whether the wheel read standstill through (t0, t1]: at least two readings, all of them still."""
+        if not self.config.stationary_gyro_bias:
+            return False
+        speeds = [w[1] for w in self._wheel if t0_ns < w[0] <= t1_ns]
+        return len(speeds) >= 2 and max(abs(v) for v in speeds) <= self.config.still_speed_mps
+
+    def _add_stationary_bias_factor(
+        self, graph: gtsam.NonlinearFactorGraph, prev: _Keyframe, k: int, interval: ImuInterval, dt_s: float
+    ) -> None:
+        """Zero angular-rate update: the mean gyro over a standing interval is the gyro bias, to the
+        white noise's sigma over the interval (density / sqrt(dt)); the accelerometer part is left free."""
+        c = self.config
+        mean_gyro = interval.mean_gyro_radps()
+        if np.linalg.norm(mean_gyro - prev.bias.gyroscope()) > c.stationary_max_rate_radps:
+            self._counters["stationary_skipped_rate"] += 1
+            return
+        sigma = c.imu_gyro_noise_density / math.sqrt(max(dt_s, 1e-3))
+        noise = gtsam.noiseModel.Diagonal.Sigmas(np.array([_FREE_ACCEL_BIAS_SIGMA] * 3 + [sigma] * 3))
+        measured = gtsam.imuBias.ConstantBias(prev.bias.accelerometer(), mean_gyro)
+        graph.add(gtsam.PriorFactorConstantBias(B(k), measured, noise))
+        self._counters["stationary_updates"] += 1
 
     def _smoother_stamp(self, t_ns: int) -> float:
         # Block-floored seconds since the segment start (see FusionConfig.marginalize_block_s).

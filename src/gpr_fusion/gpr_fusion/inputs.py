@@ -129,5 +129,7 @@ COUNTER_NAMES: tuple[str, ...] = (
     "keyframes",
     "keyframes_timer",
     "keyframes_imu_gap",
+    "stationary_updates",
+    "stationary_skipped_rate",
     "resets",
 )
