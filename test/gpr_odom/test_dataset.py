@@ -119,3 +119,40 @@ def test_sequence_folders_are_found_directly_or_inside_a_parent(tmp_path):
     assert find_sequence_folders([b]) == [b]
     with pytest.raises(DatasetError, match="holds none"):
         find_sequence_folders([tmp_path / "nothing"])
+
+
+def test_the_trace_stream_cut_at_factor_one_gives_the_stored_pairs_their_stamps_and_labels(make_run):
+    seq, _ = make_run(duration_s=12.0)
+    sp = pairs_from_sequence(seq)
+    st = sp.stream
+    assert st.traces.dtype == np.float16 and st.traces.shape == (len(seq.gpr), 201)
+    idx = np.array([0, 5, len(sp) - 1])
+    prev, curr, t_prev, t_curr = st.cut(np.zeros(3, int), 8.0 * idx, np.ones(3), window_traces=64, step_traces=8)
+    for j, i in enumerate(idx):
+        want_prev, want_curr = sp.pair(i)
+        np.testing.assert_allclose(normalise_window(prev[j]), want_prev, atol=2e-2)
+        np.testing.assert_allclose(normalise_window(curr[j]), want_curr, atol=2e-2)
+    assert t_prev.tolist() == sp.t_prev_ns[idx].tolist() and t_curr.tolist() == sp.t_curr_ns[idx].tolist()
+    dist, valid = st.distance_m(t_prev, t_curr)
+    ok = sp.labels.valid[idx]
+    assert (valid == ok).all()
+    np.testing.assert_allclose(dist[ok], np.abs(sp.labels.dist_m[idx][ok]), atol=1e-3)
+
+
+def test_a_stream_resampled_by_a_factor_shows_that_many_times_the_distance_and_every_factorth_trace(make_run):
+    from gpr_preproc import filters
+
+    seq, _ = make_run(duration_s=12.0, speed_mps=0.5)
+    st = pairs_from_sequence(seq).stream
+    prev, curr, t_prev, t_curr = st.cut(np.zeros(2, int), np.array([20.0, 20.0]), np.array([1.0, 2.0]),
+                                        window_traces=64, step_traces=8)
+    dist, valid = st.distance_m(t_prev, t_curr)
+    assert valid.all()
+    # 20 traces/s at 0.5 m/s: k = 8 traces are 0.2 m, and 0.4 m when every second trace is kept
+    np.testing.assert_allclose(dist, [0.2, 0.4], atol=2e-3)
+    assert (t_curr - t_prev).tolist() == [400_000_000, 800_000_000]
+    r = st.radius
+    raw = st.traces.astype(np.float64)[20 - 2 * r : 20 + 2 * (72 + r) : 2]  # old traces 20 + 2 j, with margins
+    want = filters.along_track(raw, st.gauss.astype(np.float64))[r:-r].T
+    np.testing.assert_allclose(prev[1], want[:, :64], atol=1e-4)
+    np.testing.assert_allclose(curr[1], want[:, 8:], atol=1e-4)

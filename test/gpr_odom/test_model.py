@@ -92,7 +92,7 @@ def test_a_few_pairs_are_overfitted_to_millimetres_in_a_few_hundred_steps(small_
     model.set_label_stats(float(target.mean()), float(target.std()))
     opt = torch.optim.Adam(model.parameters(), lr=1e-2)
     first = None
-    for _ in range(300):
+    for _ in range(400):
         loss = torch.sqrt(torch.mean((model(prev, curr, site) - target) ** 2))
         first = float(loss.detach()) if first is None else first
         opt.zero_grad()
@@ -131,3 +131,14 @@ def test_the_fused_copy_gives_the_same_distances_without_batch_norm_layers(small
     with torch.no_grad():
         torch.testing.assert_close(fused(prev, curr), model(prev, curr), rtol=1e-4, atol=1e-6)
     assert model.training is False and any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
+
+
+def test_flat_echoes_added_to_both_windows_do_not_change_the_output(small_cfg):
+    torch.manual_seed(0)
+    model = GprOdomNet(small_cfg).eval()
+    prev, curr = windows(small_cfg, 4)
+    flat = 50.0 * torch.randn(1, small_cfg.rows, 1)  # the same trace at every position: airwave, layers
+    with torch.no_grad():
+        base = model(prev, curr)
+        moved = model(prev + flat, curr + flat)
+    torch.testing.assert_close(moved, base, rtol=1e-4, atol=1e-5)

@@ -12,7 +12,7 @@ import pytest
 from gpr_odom.config import SITES, TrainConfig
 from gpr_odom.dataset import pairs_from_sequence
 from gpr_odom.errors import DatasetError
-from gpr_odom.train import assemble, train_odomnet, validation_sequences
+from gpr_odom.train import assemble, sample_pairs, train_odomnet, validation_sequences
 
 
 @pytest.fixture
@@ -46,6 +46,24 @@ def test_whole_held_out_sequences_are_validation_and_the_others_lose_their_tails
     assert (ts.sequence == 0).sum() == kept.labels.valid[: len(kept) - n_val - 8].sum()
 
 
+def test_stream_pairs_come_from_training_sequences_before_their_tails_with_labels_scaled_by_the_factor(make_run):
+    a, _ = make_run(duration_s=16.0, speed_mps=0.4, seed=1, site="nsh_h")
+    b, _ = make_run(duration_s=16.0, speed_mps=0.7, seed=2, site="gates_g")
+    runs = [pairs_from_sequence(a), pairs_from_sequence(b)]
+    ts = assemble(runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8,
+                  val_sequences={runs[1].name})
+    assert ts.spans.shape == (1, 5) and ts.spans[0, 0] == 0 and ts.spans[0, 4] == SITES.index("nsh_h")
+    first_tail = len(runs[0]) - int(round(0.25 * len(runs[0])))
+    assert ts.spans[0, 3] <= 8 * first_tail - ts.streams[0].radius  # the tail's first window starts there
+    rng = np.random.default_rng(0)
+    prev, curr, target, site = sample_pairs(ts, 40, rng, window_traces=64, step_traces=8, factor_range=(0.5, 2.0))
+    assert prev.shape == curr.shape == (40, 201, 64) and (site == SITES.index("nsh_h")).all()
+    np.testing.assert_allclose(np.sqrt(np.mean(prev.astype(np.float64) ** 2, axis=(1, 2))), 1.0, rtol=1e-4)
+    # 0.4 m/s at 20 traces/s: 0.16 m between the windows at factor 1, factor times that otherwise
+    factor = target / 0.16
+    assert factor.min() >= 0.5 - 1e-2 and factor.max() <= 2.0 + 1e-2 and factor.std() > 0.2
+
+
 def test_the_validation_sequences_are_the_last_of_each_site_and_never_all_of_one():
     names = ["a1", "b1", "a2", "a3", "b2", "c1"]
     sites = ["a", "b", "a", "a", "b", "c"]
@@ -63,15 +81,19 @@ def test_a_sequence_of_a_site_the_model_does_not_know_is_refused(two_runs):
 def test_a_short_run_logs_every_epoch_keeps_the_best_and_fits_the_variance_per_site(two_runs, tmp_path):
     ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8)
     log = tmp_path / "log.jsonl"
-    result = train_odomnet(ts, train_cfg=TrainConfig(epochs=2, batch_size=16, patience=5), progress=False,
-                           log_path=log)
+    result = train_odomnet(ts, train_cfg=TrainConfig(epochs=2, batch_size=16, patience=5, pairs_per_epoch=64),
+                           progress=False, log_path=log)
     rows = [json.loads(line) for line in log.read_text().splitlines()]
     assert [r["epoch"] for r in rows] == [1, 2] == [h["epoch"] for h in result.history]
     best = min(rows, key=lambda r: r["val_rmse_m"])
     assert result.metrics["best_epoch"] == best["epoch"]
-    assert result.metrics["val_rmse_m"] == pytest.approx(best["val_rmse_m"], rel=1e-5)
+    assert result.metrics["val_rmse_before_calibration_m"] == pytest.approx(best["val_rmse_m"], rel=1e-5)
     assert set(result.variance_model) == {"", "nsh_h", "gates_g"}
     assert not result.model.training
+    val = np.flatnonzero(ts.is_val)
+    for s in np.unique(ts.site[val]):  # the calibrated scale: each site's estimates add up to the truth
+        sel = ts.site[val] == s
+        assert result.val_pred_m[sel].sum() == pytest.approx(ts.target_m[val][sel].sum(), rel=1e-4)
 
 
 @pytest.mark.slow
@@ -85,7 +107,8 @@ def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log(make_ru
     out = tmp_path / "w" / "odom.pt"
     result = subprocess.run(
         [sys.executable, "-m", "gpr_loc.cli", "train", "odom", "--data", str(tmp_path / "data"),
-         "--out", str(out), "--epochs", "1", "--no-progress"], capture_output=True, text=True, timeout=300,
+         "--out", str(out), "--epochs", "1", "--pairs-per-epoch", "64", "--no-progress"], capture_output=True,
+        text=True, timeout=300,
     )
     assert result.returncode == 0, result.stderr
     assert f"wrote {out}" in result.stdout

@@ -213,7 +213,7 @@ def test_cross_fitting_labels_every_pair_with_a_model_that_did_not_train_on_its_
         folds=2,
         odom_model_cfg=cfg,
         progress=False,
-        odom_train_cfg=OdomTrainConfig(epochs=1, batch_size=16, num_threads=1),
+        odom_train_cfg=OdomTrainConfig(epochs=1, batch_size=16, num_threads=1, pairs_per_epoch=64),
     )
     assert source["kind"] == "crossfit" and source["folds"] == 2
     assert source["fold_of_sequence"] == {"1-gates_g": 0, "2-gates_g": 1, "1-nsh_h": 0, "2-nsh_h": 1}

@@ -64,7 +64,11 @@ class ModelConfig(Config):
 
     rows: int = param(201, "depth rows R of an input window", unit="rows", lo=8, hi=4096)
     window_traces: int = param(64, "traces W of an input window", unit="traces", lo=8, hi=1024)
-    depth_pool: int = param(2, "average pooling of the rows before the extractor", unit="rows", lo=1, hi=8)
+    depth_pool: int = param(4, "average pooling of the rows before the extractor", unit="rows", lo=1, hi=8)
+    remove_mean_trace: bool = param(
+        True, "subtract each window's mean trace before the unit-RMS scaling: flat echoes (airwave, ground wave, "
+        "planar interfaces; ~98 % of a window's energy) carry no speed, the diffractions that do are left",
+    )
     channels: tuple[int, ...] = param(
         (8, 16, 32, 64), "output channels of the extractor's conv blocks (the first three halve H and W)",
         unit="channels", lo=1, hi=512,
@@ -124,7 +128,10 @@ class TrainConfig(Config):
     component: ClassVar[str] = "gpr_odom_train"
 
     seed: int = param(0, "seed of initialisation, shuffling, augmentation and dropout", lo=0, hi=2**31 - 1)
-    epochs: int = param(40, "most passes over the training pairs", unit="epochs", lo=1, hi=10000)
+    epochs: int = param(
+        12, "most passes over the training pairs (the learning rate decays over them: a short decay generalises "
+        "better here than a long one)", unit="epochs", lo=1, hi=10000,
+    )
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)
     lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
@@ -140,6 +147,19 @@ class TrainConfig(Config):
     )
     patience: int = param(6, "stop after this many epochs without a better validation RMSE", unit="epochs",
                           lo=1, hi=1000)
+    pairs_per_epoch: int = param(
+        4096, "training pairs cut afresh from the trace streams per epoch, at any trace offset and speed factor "
+        "(0, or sequences without a stream = one pass over the fixed pairs, k traces apart, as gpr_preproc cuts "
+        "them)", unit="pairs",
+        lo=0, hi=10_000_000,
+    )
+    speed_factor_min: float = param(
+        0.7, "augmentation: a training pair's trace axis is resampled by a factor drawn log-uniformly between "
+        "this and speed_factor_max (new trace j at old trace a*j: the same ground seen a times faster, the label "
+        "the track distance between the resampled window stamps); 1 and 1 = off; needs pairs_per_epoch > 0",
+        lo=0.25, hi=1.0,
+    )
+    speed_factor_max: float = param(1.4, "upper end of the speed factor (see speed_factor_min)", lo=1.0, hi=4.0)
     site_dropout: float = param(
         0.2, "probability that a training pair is shown with the unknown site (trains the blind scale)",
         lo=0.0, hi=1.0,
@@ -153,9 +173,20 @@ class TrainConfig(Config):
         "per pair uniformly from 0 to this (windows have unit RMS; an amplitude scale would be a no-op)",
         lo=0.0, hi=2.0,
     )
+    ema_decay: float = param(
+        0.99, "the validated and kept model is an exponential moving average of the trained weights, this "
+        "factor per step (a horizon of 1 / (1 - decay) steps); 0 = the trained weights themselves", lo=0.0, hi=0.9999,
+    )
+    calibrate_scale: bool = param(
+        True, "after training, set each site's scale (and the unknown site's) so that the validation pairs' "
+        "estimated distances add up to their true total (removes the site's mean scale bias)",
+    )
     time_budget_s: float = param(
         480.0, "training stops after this much wall time (data loading excluded), keeping the best epoch",
         unit="s", lo=1.0, hi=1e6,
     )
-    num_threads: int = param(2, "torch intra-op threads on the CPU", unit="threads", lo=1, hi=64)
+    num_threads: int = param(
+        1, "torch intra-op threads on the CPU (on a shared 2-core machine a second thread mostly waits: one "
+        "trains faster there)", unit="threads", lo=1, hi=64,
+    )
     device: str = param("auto", "cuda when available (auto), or forced", choices=DEVICES)

@@ -21,6 +21,13 @@ the metrics compare GPR odometry with. The generator's truth sidecar is never re
 
 Windows are stored once per sequence (consecutive pairs share one), normalised to unit RMS
 (`normalise_window`, the same scaling the network applies on entry) and as float16.
+
+Each sequence also keeps its `TraceStream`: the preprocessed traces before the along-track
+Gaussian and the cumulative arc length of the smoothed track, from which training cuts pairs at
+any trace offset and any speed factor (`TraceStream.cut`): resampling the trace axis by a factor
+``a`` (new trace j at old trace ``s + a j``) shows the same ground passed ``a`` times faster, and
+the label is the arc length between the resampled window stamps, exact by construction. The
+Gaussian is applied after the resampling, as the chain applies it to real traces at any speed.
 """
 
 from __future__ import annotations
@@ -154,6 +161,97 @@ def normalise_window(x: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
+class TraceStream:
+    """The preprocessed trace stream of one sequence, before the along-track Gaussian.
+
+    ``traces`` (T, R) float16, all gap-free segments one after the other, scaled by one factor to
+    unit RMS; ``t_ns`` (T,) int64 their stamps; ``segments`` (G, 2) int64 ``[start, stop)`` trace
+    ranges of the segments; ``gauss`` (2r+1,) float32 along-track weights (``(1,)`` = none);
+    ``arc_t_ns`` (A,) int64 and ``arc_m`` (A,) the cumulative arc length of the smoothed
+    total-station track on a grid; ``ts_t_ns`` the total-station stamps (coverage test).
+    """
+
+    traces: np.ndarray
+    t_ns: np.ndarray
+    segments: np.ndarray
+    gauss: np.ndarray
+    arc_t_ns: np.ndarray
+    arc_m: np.ndarray
+    ts_t_ns: np.ndarray
+    label_cfg: LabelConfig
+    noise_rms: float = 0.0
+    """Robust estimate of the per-trace white noise in ``traces`` (from second differences along the track)."""
+
+    @property
+    def radius(self) -> int:
+        """Traces the along-track Gaussian reaches on each side."""
+        return (self.gauss.size - 1) // 2
+
+    def distance_m(self, t0_ns: np.ndarray, t1_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Unsigned track distance (N,) between t0_ns (N,) and t1_ns (N,) and whether it is labelled (N,)."""
+        ref = self.arc_t_ns[0]
+        grid = (self.arc_t_ns - ref).astype(np.float64)
+        s0 = np.interp((np.asarray(t0_ns) - ref).astype(np.float64), grid, self.arc_m)
+        s1 = np.interp((np.asarray(t1_ns) - ref).astype(np.float64), grid, self.arc_m)
+        valid = ts_covers(self.ts_t_ns, np.asarray(t0_ns), np.asarray(t1_ns), self.label_cfg)
+        return np.abs(s1 - s0), valid
+
+    def cut(
+        self, segment: np.ndarray, start: np.ndarray, factor: np.ndarray, *, window_traces: int, step_traces: int,
+        rng: np.random.Generator | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """N pairs resampled from the stream: pair i's new trace j lies at old trace
+        ``start[i] + factor[i] * j`` (linear interpolation, clamped to its segment, which is what
+        the chain's edge replication does), j from 0 to ``step_traces + window_traces - 1``; the
+        Gaussian is applied after resampling.
+
+        segment (N,) int, start (N,) float, factor (N,) float -> prev (N, R, W) float32 and curr
+        (N, R, W) float32 (not normalised), t_prev_ns (N,) and t_curr_ns (N,) int64 window stamps
+        (centre of each window, as `gpr_preproc.bscan.window_stamp_ns` for even W).
+
+        Interpolating between two traces averages their noise (variance down by ``2 f (1 - f)`` at
+        fraction f), which a network could read the factor from; with ``rng`` each interpolated
+        trace gets that much fresh white noise of `noise_rms` back.
+        """
+        w, k, r = window_traces, step_traces, self.radius
+        seg = self.segments[np.asarray(segment, dtype=np.int64)]
+        s = np.asarray(start, dtype=np.float64)[:, None]
+        a = np.asarray(factor, dtype=np.float64)[:, None]
+        pos = s + a * np.arange(-r, k + w + r, dtype=np.float64)[None, :]  # (N, L)
+        pos = np.clip(pos, seg[:, :1], seg[:, 1:] - 1)
+        i0 = np.minimum(np.floor(pos).astype(np.int64), seg[:, 1:] - 2).clip(min=seg[:, :1])
+        frac = (pos - i0).astype(np.float32)[:, :, None]
+        lo, hi = self.traces[i0].astype(np.float32), self.traces[np.minimum(i0 + 1, seg[:, 1:] - 1)]
+        block = lo + frac * (hi.astype(np.float32) - lo)  # (N, L, R)
+        if rng is not None and self.noise_rms > 0:
+            top_up = self.noise_rms * np.sqrt(2.0 * frac * (1.0 - frac))
+            block += top_up * rng.standard_normal(block.shape, dtype=np.float32)
+        if r:
+            block = sum(float(g) * block[:, j : j + k + w] for j, g in enumerate(self.gauss))
+        block = np.ascontiguousarray(block.transpose(0, 2, 1))  # (N, R, k + w)
+        idx = np.arange(self.t_ns.size, dtype=np.float64)
+        ref = self.t_ns[0]
+        rel = (self.t_ns - ref).astype(np.float64)
+        centre = (w - 1) / 2.0
+        t_prev = ref + np.rint(np.interp(s[:, 0] + a[:, 0] * centre, idx, rel)).astype(np.int64)
+        t_curr = ref + np.rint(np.interp(s[:, 0] + a[:, 0] * (k + centre), idx, rel)).astype(np.int64)
+        return block[:, :, :w], block[:, :, k:], t_prev, t_curr
+
+
+def cumulative_arc_m(ts_t_ns: np.ndarray, ts_pos_m: np.ndarray, cfg: LabelConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The smoothed total-station track's cumulative arc length on a grid of step `arc_step_s` over
+    the track's span: grid stamps (A,) int64 and lengths (A,) m (chords across gaps count 0)."""
+    t = np.asarray(ts_t_ns, dtype=np.int64)
+    if t.size < 2:
+        return np.array([0, 1], dtype=np.int64), np.zeros(2)
+    step_ns = int(cfg.arc_step_s * 1e9)
+    grid = np.arange(int(t[0]), int(t[-1]) + step_ns, step_ns, dtype=np.int64)
+    pts = smooth_track(t, ts_pos_m, grid, sigma_s=cfg.smooth_s)
+    chord = np.nan_to_num(np.linalg.norm(np.diff(pts, axis=0), axis=1), nan=0.0)
+    return grid, np.concatenate([[0.0], np.cumsum(chord)])
+
+
+@dataclass(frozen=True, eq=False)
 class SequencePairs:
     """The labelled pairs of one sequence.
 
@@ -171,6 +269,7 @@ class SequencePairs:
     t_prev_ns: np.ndarray
     t_curr_ns: np.ndarray
     labels: PairLabels
+    stream: TraceStream | None = None
 
     def __len__(self) -> int:
         return int(self.pair_index.size)
@@ -181,17 +280,49 @@ class SequencePairs:
         return prev, self.windows[self.curr_idx[i]].astype(np.float32)
 
 
+def _processed_segments(sequence, cfg) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """The chain of `gpr_preproc.bscan.make_pairs` up to, not including, the along-track Gaussian
+    (which commutes with the per-trace depth resampling): kept stamps (N,), ``[(start, stop)]`` of
+    the gap-free segments and their traces, each ``(n, R)`` float64."""
+    from gpr_preproc import chain, filters
+    from gpr_preproc.traces import check_sequence, segment_bounds
+
+    t, x, _ = check_sequence(sequence.gpr.t_ns, sequence.gpr.counts, cfg, drop_bad=True)
+    bounds = np.array(segment_bounds(t, cfg), dtype=np.int64).reshape(-1, 2)
+    bg = chain.background_weights(cfg)
+    out = []
+    for start, stop in bounds:
+        y = chain.front_chain(x[start:stop], cfg)
+        if bg is not None:
+            y = y - filters.along_track(y, bg)
+        out.append(chain.depth_chain(chain.back_chain(y, cfg), cfg))
+    return t, bounds, out
+
+
 def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = None) -> SequencePairs:
-    """Preprocess a `CmuGprSequence`, cut its pairs and label them.
+    """Preprocess a `CmuGprSequence`, cut its pairs and label them, and keep its `TraceStream`.
 
     ``preproc`` is a `gpr_preproc.config.PreprocConfig`; by default the preset of the sequence's site.
+    The pairs are those of `gpr_preproc.bscan.make_pairs` (with ``drop_bad``).
     """
-    from gpr_preproc.bscan import make_pairs
+    from gpr_preproc import chain, filters
+    from gpr_preproc.bscan import build_pair, window_starts
     from gpr_preproc.config import PreprocConfig
 
     cfg = preproc if preproc is not None else PreprocConfig.for_site(sequence.site)
     label_cfg = labels if labels is not None else LabelConfig()
-    pairs = make_pairs(sequence.gpr.t_ns, sequence.gpr.counts, cfg, drop_bad=True)
+    t, bounds, segments = _processed_segments(sequence, cfg)
+    gauss = chain.gauss_weights(cfg)
+    pairs = []
+    span = cfg.pair_step_traces + cfg.window_traces
+    for segment, ((start, stop), pre) in enumerate(zip(bounds, segments, strict=True)):
+        processed = filters.along_track(pre, gauss) if gauss is not None else pre
+        t_seg = t[start:stop]
+        for m, w0 in enumerate(window_starts(int(stop - start), cfg)):
+            if m == 0:
+                continue
+            b0 = w0 - cfg.pair_step_traces
+            pairs.append(build_pair(len(pairs), segment, processed[b0 : b0 + span], t_seg[b0 : b0 + span], cfg))
     if not pairs:
         raise DatasetError(f"{sequence.name}: too short for one B-scan pair ({len(sequence.gpr)} traces)")
     windows: list[np.ndarray] = []
@@ -207,6 +338,18 @@ def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = 
         last = p
     t_prev = np.array([p.t_prev_ns for p in pairs], dtype=np.int64)
     t_curr = np.array([p.t_curr_ns for p in pairs], dtype=np.int64)
+    raw = np.concatenate(segments)
+    scale = 1.0 / np.sqrt(np.mean(np.square(raw)) + 1e-12)
+    d2 = np.concatenate([np.diff(seg, n=2, axis=0).ravel() for seg in segments if seg.shape[0] > 2] or [np.zeros(1)])
+    noise_rms = float(1.4826 * np.median(np.abs(d2)) / np.sqrt(6.0) * scale)
+    ts = sequence.total_station
+    arc_t, arc = cumulative_arc_m(ts.t_ns, ts.pos_m, label_cfg)
+    stream = TraceStream(
+        traces=(raw * scale).astype(np.float16), t_ns=t, segments=bounds,
+        gauss=(gauss if gauss is not None else np.ones(1)).astype(np.float32),
+        arc_t_ns=arc_t, arc_m=arc, ts_t_ns=np.asarray(ts.t_ns, dtype=np.int64), label_cfg=label_cfg,
+        noise_rms=noise_rms,
+    )
     return SequencePairs(
         name=sequence.name,
         site=sequence.site,
@@ -217,6 +360,7 @@ def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = 
         t_prev_ns=t_prev,
         t_curr_ns=t_curr,
         labels=label_intervals(sequence, t_prev, t_curr, label_cfg),
+        stream=stream,
     )
 
 

@@ -70,6 +70,11 @@ def normalise(x: torch.Tensor) -> torch.Tensor:
     return x * torch.rsqrt(x.square().mean(dim=(-2, -1), keepdim=True) + _EPS)
 
 
+def remove_mean_trace(x: torch.Tensor) -> torch.Tensor:
+    """Each window ``(B, R, W)`` less its mean trace (the mean over its W traces, per row)."""
+    return x - x.mean(dim=-1, keepdim=True)
+
+
 class FeatureExtractor(nn.Module):
     """Conv blocks shared by both windows: conv (5x5 first, then 3x3), batch norm, ReLU; the
     first three blocks halve both axes with a max pool.
@@ -122,16 +127,16 @@ class GprOdomNet(nn.Module):
 
     Shape:
         prev, curr: ``(B, R, W)`` float32 windows, rows depth, columns traces (oldest first),
-        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (each window is
-        normalised to unit RMS on entry).
+        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (each window loses its
+        mean trace if ``cfg.remove_mean_trace`` and is normalised to unit RMS on entry: `prepare`).
         site: ``(B,)`` int64 in ``[0, len(cfg.sites)]``; ``len(cfg.sites)`` (or ``None``) is the
         unknown site.
         output: ``(B,)`` float32 distance in metres (unsigned; may dip below 0 for a standing cart).
 
-    Internals for the defaults (R 201, W 64, depth_pool 2, channels 8-16-32-64): pooled windows
-    (B, 1, 100, 64) -> features (B, 64, 12, 8); dissimilarity pooled over traces into 4 depth
-    bins (B, 256); similarity: cosine per channel over the 12 x 8 map (B, 64); head 320 -> 64 -> 1.
-    Parameters: 47,438 learned (see `parameter_count`), ~13.5 M multiply-adds per pair.
+    Internals for the defaults (R 201, W 64, depth_pool 4, channels 8-16-32-64): pooled windows
+    (B, 1, 50, 64) -> features (B, 64, 6, 8); dissimilarity pooled over traces into 4 depth
+    bins (B, 256); similarity: cosine per channel over the 6 x 8 map (B, 64); head 320 -> 64 -> 1.
+    Parameters: 47,438 learned (see `parameter_count`), ~6.7 M multiply-adds per pair.
     """
 
     def __init__(self, cfg: ModelConfig | None = None) -> None:
@@ -186,7 +191,12 @@ class GprOdomNet(nn.Module):
 
     def features(self, x: torch.Tensor) -> torch.Tensor:
         """High-level feature map of windows ``(B, R, W)`` -> ``(B, C, H', W')``."""
-        return self.extractor(self.pool(normalise(x)[:, None]))
+        return self.extractor(self.pool(self.prepare(x)[:, None]))
+
+    def prepare(self, x: torch.Tensor) -> torch.Tensor:
+        """Windows ``(B, R, W)`` less their mean trace if ``cfg.remove_mean_trace``, then scaled to
+        unit RMS -> ``(B, R, W)``."""
+        return normalise(remove_mean_trace(x) if self.cfg.remove_mean_trace else x)
 
     def forward(
         self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None = None

@@ -6,6 +6,14 @@
   `val_fraction` of its pairs, and the ``ceil(W / k)`` pairs before them, are left out of
   training (unseen pairs for HVS-Net's held_out labels). Without ``val_sequences`` those tails
   are the validation pairs instead (the old split: the same subsurface, so it is optimistic).
+  Validation always uses the fixed pairs, k traces apart, as the node sees them.
+- Training pairs (``pairs_per_epoch`` > 0): cut afresh every batch from the training sequences'
+  trace streams (`sample_pairs`, `gpr_odom.dataset.TraceStream.cut`) at any trace offset, not
+  only every k traces, and resampled along the track by a speed factor drawn log-uniformly from
+  [`speed_factor_min`, `speed_factor_max`] (label exact: the track distance between the
+  resampled window stamps). The factor decouples the speed from the subsurface: a network can
+  no longer read the speed from what kind of ground a sequence shows. Only the traces before a
+  sequence's held-out tail are cut from. ``pairs_per_epoch`` = 0: one pass over the fixed pairs.
 - Targets: the unsigned label distance (the network cannot see direction).
 - Augmentation: time reversal (both windows mirrored along the track and swapped: the same
   ground passed backwards, the same distance: valid because the target is unsigned) with
@@ -13,16 +21,20 @@
   windows; the unknown site with probability `site_dropout` (trains the blind scale).
 - Optimiser: AdamW; the learning rate decays along a cosine to 5 % over the run, the run's
   progress being the larger of epochs done / `epochs` and time spent / `time_budget_s` (so it
-  has decayed when either limit ends the run); the epoch with the best validation RMSE (known
-  sites) is kept; stops early after `patience` epochs without progress.
-- Afterwards the variance model is fitted on the validation pairs, per site (known site) and
-  for the unknown site.
+  has decayed when either limit ends the run). The validated model is an exponential moving
+  average of the weights (`ema_decay`; its batch-norm statistics too); the epoch with the best
+  validation RMSE (known sites) is kept; stops early after `patience` epochs without progress.
+- Afterwards (`calibrate_scale`) each site's scale is set so that the estimates of its
+  validation pairs add up to their true distance (the unknown site's: over all validation
+  pairs, blind), and the variance model is fitted on the validation pairs, per site (known
+  site) and for the unknown site. The validation figures in the metrics are after this step.
 
 `gpr-loc train odom` (tools/gpr_loc/commands/train.py) loads the data and writes the weights.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
@@ -33,7 +45,7 @@ import numpy as np
 import torch
 
 from gpr_odom.config import ModelConfig, TrainConfig
-from gpr_odom.dataset import SequencePairs
+from gpr_odom.dataset import SequencePairs, TraceStream, normalise_window
 from gpr_odom.epochs import EpochRun
 from gpr_odom.errors import DatasetError
 from gpr_odom.model import GprOdomNet, parameter_count
@@ -56,6 +68,12 @@ class TrainingSet:
     is_val: np.ndarray
     names: tuple[str, ...]
     sites: tuple[str, ...]
+    streams: tuple[TraceStream | None, ...] = ()
+    spans: np.ndarray = field(default_factory=lambda: np.zeros((0, 5), dtype=np.int64))
+    """(S, 5) int64 rows ``(sequence, segment, lo, hi, site)``: the trace ranges ``[lo, hi)`` of the
+    training sequences' streams that training pairs may be cut from (segments less the held-out tails)."""
+    step_traces: int = 8
+    """k, the traces between a pair's two windows."""
 
     def __len__(self) -> int:
         return int(self.target_m.size)
@@ -86,6 +104,7 @@ def assemble(
         raise DatasetError("no sequences to train on")
     guard = math.ceil(window_traces / pair_step_traces)
     windows, prev, curr, target, site, seq, label, wheel, val = [], [], [], [], [], [], [], [], []
+    spans: list[tuple[int, int, int, int, int]] = []
     offset = 0
     for n, sp in enumerate(pairs):
         if sp.site not in sites:
@@ -105,6 +124,8 @@ def assemble(
         else:
             is_val = np.zeros(count, dtype=bool)
             keep = sp.labels.valid & (position < first_val - guard)
+        if sp.stream is not None and (val_sequences is None or sp.name not in val_sequences):
+            spans += _stream_spans(n, sites.index(sp.site), sp, first_val, window_traces)
         windows.append(sp.windows)
         prev.append(sp.prev_idx[keep] + offset)
         curr.append(sp.curr_idx[keep] + offset)
@@ -127,10 +148,80 @@ def assemble(
         is_val=np.concatenate(val),
         names=tuple(sp.name for sp in pairs),
         sites=tuple(sites),
+        streams=tuple(sp.stream for sp in pairs),
+        spans=np.array(spans, dtype=np.int64).reshape(-1, 5),
+        step_traces=pair_step_traces,
     )
     if not (~out.is_val).any() or not out.is_val.any():
         raise DatasetError(f"too few labelled pairs to split ({len(out)} in {len(pairs)} sequences)")
     return out
+
+
+def _stream_spans(
+    n: int, site: int, sp: SequencePairs, first_val: int, window_traces: int
+) -> list[tuple[int, int, int, int, int]]:
+    """Trace ranges of sequence n's stream that end before the first trace of its held-out tail
+    (less the Gaussian's reach), one per segment."""
+    st = sp.stream
+    assert st is not None
+    centre = int(np.searchsorted(st.t_ns, sp.t_prev_ns[first_val], side="left"))  # trace W/2 of that window
+    cut = centre - window_traces // 2 - st.radius - 1
+    out = []
+    for g, (lo, hi) in enumerate(st.segments.tolist()):
+        hi = min(hi, cut)
+        if hi - lo > window_traces:
+            out.append((n, g, lo, hi, site))
+    return out
+
+
+def sample_pairs(
+    ts: TrainingSet, n: int, rng: np.random.Generator, *, window_traces: int, step_traces: int,
+    factor_range: tuple[float, float] = (1.0, 1.0),
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """n labelled training pairs cut from the streams' spans (`TraceStream.cut`): spans drawn by
+    length, the speed factor log-uniform in ``factor_range``, the start uniform within the span.
+
+    Returns prev (n, R, W) and curr (n, R, W) float32 unit-RMS windows, the unsigned target (n,)
+    float32 [m] and the site index (n,) int64. Pairs the total station does not cover are redrawn.
+    """
+    if ts.spans.shape[0] == 0:
+        raise DatasetError("no trace streams to cut training pairs from (pairs_per_epoch needs them)")
+    k, w = step_traces, window_traces
+    length = (ts.spans[:, 3] - ts.spans[:, 2]).astype(np.float64)
+    lo_f, hi_f = math.log(factor_range[0]), math.log(factor_range[1])
+    prev, curr, target, site = [], [], [], []
+    got, tries = 0, 0
+    while got < n:
+        tries += 1
+        if tries > 50:
+            raise DatasetError(f"could cut only {got} of {n} labelled training pairs from the streams")
+        m = 2 * (n - got) + 8
+        span = ts.spans[rng.choice(ts.spans.shape[0], size=m, p=length / length.sum())]
+        a = np.exp(rng.uniform(lo_f, hi_f, m))
+        for seq in np.unique(span[:, 0]):
+            sel = np.flatnonzero(span[:, 0] == seq)
+            st = ts.streams[int(seq)]
+            assert st is not None
+            r = st.radius
+            first = span[sel, 2] + a[sel] * r
+            last = span[sel, 3] - 1 - a[sel] * (k + w - 1 + r)
+            ok = last > first
+            sel, first, last = sel[ok], first[ok], last[ok]
+            if sel.size == 0:
+                continue
+            start = first + rng.random(sel.size) * (last - first)
+            p, c, t0, t1 = st.cut(span[sel, 1], start, a[sel], window_traces=w, step_traces=k, rng=rng)
+            dist, valid = st.distance_m(t0, t1)
+            take = np.flatnonzero(valid)[: n - got]
+            prev.append(p[take])
+            curr.append(c[take])
+            target.append(dist[take])
+            site.append(span[sel[take], 4])
+            got += take.size
+            if got >= n:
+                break
+    return (normalise_window(np.concatenate(prev)), normalise_window(np.concatenate(curr)),
+            np.concatenate(target).astype(np.float32), np.concatenate(site).astype(np.int64))
 
 
 @dataclass
@@ -172,6 +263,72 @@ def predict(model: GprOdomNet, ts: TrainingSet, idx: np.ndarray, *, device: torc
     return np.concatenate(out) if out else np.zeros(0, np.float32)
 
 
+def uses_streams(ts: TrainingSet, tcfg: TrainConfig) -> bool:
+    """Whether training cuts its pairs from trace streams (``pairs_per_epoch`` > 0 and some to cut from)."""
+    return tcfg.pairs_per_epoch > 0 and ts.spans.shape[0] > 0
+
+
+def _batches(
+    ts: TrainingSet, train_idx: np.ndarray, tcfg: TrainConfig, rng: np.random.Generator, window_traces: int
+):
+    """One epoch of training batches ``(progress within the epoch, prev, curr, target, site)``: numpy
+    float32 unit-RMS windows (B, R, W), unsigned targets (B,) [m], site indices (B,). Pairs cut
+    afresh from the streams (`sample_pairs`) when ``pairs_per_epoch`` > 0 and the set has streams,
+    else the fixed pairs."""
+    if uses_streams(ts, tcfg):
+        factors = (tcfg.speed_factor_min, tcfg.speed_factor_max)
+        for i in range(0, tcfg.pairs_per_epoch, tcfg.batch_size):
+            n = min(tcfg.batch_size, tcfg.pairs_per_epoch - i)
+            if n < 2:
+                continue
+            prev, curr, target, site = sample_pairs(ts, n, rng, window_traces=window_traces,
+                                                    step_traces=ts.step_traces, factor_range=factors)
+            yield i / tcfg.pairs_per_epoch, prev, curr, target, site
+        return
+    order = rng.permutation(train_idx)
+    for i in range(0, order.size, tcfg.batch_size):
+        b = order[i : i + tcfg.batch_size]
+        if b.size < 2:
+            continue
+        prev = ts.windows[ts.prev_idx[b]].astype(np.float32)
+        curr = ts.windows[ts.curr_idx[b]].astype(np.float32)
+        yield i / order.size, prev, curr, ts.target_m[b], ts.site[b]
+
+
+@torch.no_grad()
+def _ema_update(avg: torch.nn.Module, live: torch.nn.Module, decay: float) -> None:
+    """avg's parameters and float buffers (batch-norm statistics: their own running means over a few
+    batches are noisy) move a fraction 1 - decay towards live's; other buffers are copied."""
+    for a, p in zip(avg.parameters(), live.parameters(), strict=True):
+        a.lerp_(p, 1.0 - decay)
+    for a, b in zip(avg.buffers(), live.buffers(), strict=True):
+        if a.is_floating_point():
+            a.lerp_(b, 1.0 - decay)
+        else:
+            a.copy_(b)
+
+
+@torch.no_grad()
+def _calibrate_scale(
+    model: GprOdomNet, ts: TrainingSet, val_idx: np.ndarray, pred: np.ndarray, blind: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each site's learned scale (and the unknown site's) multiplied by sum(true) / sum(estimated)
+    over its validation pairs; returns the validation estimates (len(val_idx),) rescaled."""
+    true = ts.target_m[val_idx].astype(np.float64)
+    pred, blind = pred.copy(), blind.copy()
+    for s in range(len(ts.sites)):
+        sel = ts.site[val_idx] == s
+        if sel.sum() >= 2 and pred[sel].sum() > 0:
+            factor = float(true[sel].sum() / pred[sel].astype(np.float64).sum())
+            model.site_log_scale[s] += math.log(factor)
+            pred[sel] *= factor
+    if blind.sum() > 0:
+        factor = float(true.sum() / blind.astype(np.float64).sum())
+        model.site_log_scale[model.unknown_site] += math.log(factor)
+        blind *= factor
+    return pred, blind
+
+
 def _cosine(done: float) -> float:
     """Learning-rate factor at training progress ``done`` in [0, 1]: cosine from 1 down to 0.05."""
     return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(max(done, 0.0), 1.0)))
@@ -204,38 +361,37 @@ def train_odomnet(
     model.set_label_stats(float(ts.target_m[train_idx].mean()), float(ts.target_m[train_idx].std()))
     model.to(device)
     opt = torch.optim.AdamW(model.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
-    with EpochRun(model, epochs=tcfg.epochs, patience=tcfg.patience, time_budget_s=tcfg.time_budget_s,
+    kept = copy.deepcopy(model) if tcfg.ema_decay > 0 else model  # the model validated and kept
+    with EpochRun(kept, epochs=tcfg.epochs, patience=tcfg.patience, time_budget_s=tcfg.time_budget_s,
                   log_path=log_path, on_epoch=on_epoch, progress=progress, desc="train odom") as run:
         for epoch in range(tcfg.epochs):
             model.train()
-            order = rng.permutation(train_idx)
             losses = []
-            for i in range(0, order.size, tcfg.batch_size):
-                b = order[i : i + tcfg.batch_size]
-                if b.size < 2:
-                    continue
-                done = max((epoch + i / order.size) / tcfg.epochs, run.elapsed_s / tcfg.time_budget_s)
+            for b0, prev, curr, target, site in _batches(ts, train_idx, tcfg, rng, mcfg.window_traces):
+                done = max((epoch + b0) / tcfg.epochs, run.elapsed_s / tcfg.time_budget_s)
                 for group in opt.param_groups:
                     group["lr"] = tcfg.lr * _cosine(done)
-                prev, curr = pair_batch(ts, b, device)
-                flip = torch.from_numpy(rng.random(b.size) < tcfg.flip_prob).to(device)[:, None, None]
+                prev, curr = torch.from_numpy(prev).to(device), torch.from_numpy(curr).to(device)
+                n = prev.shape[0]
+                flip = torch.from_numpy(rng.random(n) < tcfg.flip_prob).to(device)[:, None, None]
                 prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
                 if tcfg.noise_std > 0:
-                    sigma = torch.from_numpy(rng.random(b.size, dtype=np.float32) * tcfg.noise_std).to(device)
+                    sigma = torch.from_numpy(rng.random(n, dtype=np.float32) * tcfg.noise_std).to(device)
                     sigma = sigma[:, None, None]
                     prev = prev + sigma * torch.randn_like(prev)
                     curr = curr + sigma * torch.randn_like(curr)
-                site = np.where(rng.random(b.size) < tcfg.site_dropout, model.unknown_site, ts.site[b])
-                target = torch.from_numpy(ts.target_m[b]).to(device)
+                site = np.where(rng.random(n) < tcfg.site_dropout, model.unknown_site, site)
                 pred = model(prev, curr, torch.from_numpy(site).to(device))
-                loss = torch.sqrt(torch.mean((pred - target) ** 2) + 1e-12)
+                loss = torch.sqrt(torch.mean((pred - torch.from_numpy(target).to(device)) ** 2) + 1e-12)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
+                if kept is not model:
+                    _ema_update(kept, model, tcfg.ema_decay)
                 losses.append(float(loss.detach()))
                 if run.over_budget():
                     break
-            val_rmse = rmse(predict(model, ts, val_idx, device=device), ts.target_m[val_idx])
+            val_rmse = rmse(predict(kept, ts, val_idx, device=device), ts.target_m[val_idx])
             row = {
                 "epoch": epoch + 1,
                 "train_rmse_m": float(np.mean(losses)) if losses else float("nan"),
@@ -247,8 +403,11 @@ def train_odomnet(
                 "train": f"{row['train_rmse_m'] * 100:.2f}cm", "val": f"{row['val_rmse_m'] * 100:.2f}cm",
                 "best": f"{run.best_score * 100:.2f}cm@{run.best_epoch}"}):
                 break
+    model = kept
     val_pred = predict(model, ts, val_idx, device=device)
     val_blind = predict(model, ts, val_idx, device=device, blind=True)
+    if tcfg.calibrate_scale:
+        val_pred, val_blind = _calibrate_scale(model, ts, val_idx, val_pred, val_blind)
     variance = {"": fit_variance_model(val_blind, ts.target_m[val_idx])}
     for s, name in enumerate(ts.sites):
         sel = ts.site[val_idx] == s
@@ -256,7 +415,8 @@ def train_odomnet(
             variance[name] = fit_variance_model(val_pred[sel], ts.target_m[val_idx][sel])
     metrics = _metrics(ts, val_idx, val_pred, val_blind)
     metrics.update(
-        **run.summary(), device=device.type,
+        **run.summary(), device=device.type, val_rmse_before_calibration_m=run.best_score,
+        training_pairs="streams" if uses_streams(ts, tcfg) else "fixed",
         n_train_pairs=int(train_idx.size), n_val_pairs=int(val_idx.size), parameters=parameter_count(model),
     )
     model.cpu()

@@ -78,6 +78,9 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch-size", type=int, default=d.batch_size,
                    help=f"pairs per step (default {d.batch_size})")
     p.add_argument("--lr", type=float, default=d.lr, help=f"learning rate (default {d.lr})")
+    p.add_argument("--pairs-per-epoch", type=int, default=d.pairs_per_epoch, metavar="N",
+                   help="training pairs cut from the trace streams per epoch, any offset and speed factor "
+                        f"(0: one pass over the fixed pairs; default {d.pairs_per_epoch})")
     p.add_argument("--patience", type=int, default=d.patience,
                    help=f"early-stopping patience (default {d.patience})")
     p.add_argument("--val-sequences", type=int, default=d.val_sequences, metavar="N",
@@ -143,7 +146,7 @@ def _main_odom(args: argparse.Namespace) -> int:
 
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
-                       device=args.device, val_sequences=args.val_sequences)
+                       device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch)
     mcfg, lcfg, pcfg = ModelConfig(), LabelConfig(), PreprocConfig()
     out = args.out if args.out is not None else shipped_weights_path()
     t0 = time.monotonic()
