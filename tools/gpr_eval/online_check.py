@@ -109,7 +109,10 @@ def online_check(
             "odometry_messages_online": int(t_ns.size),
             "odometry_messages_offline": int(off.run.causal_t_ns.size),
             "recorded_bag": str(run.record_bag),
+            **({"warning": run.stop_warning} if run.stop_warning else {}),
         })
+        if run.stop_warning:
+            log(f"online: {offline.name} {mode}: warning: {run.stop_warning}")
     return entries
 
 

@@ -393,6 +393,7 @@ def online_markdown(doc: Mapping[str, Any]) -> str:
         lines.append(f"| {o['sequence']} | {o['mode']} | {o['rate']:g}x | {_f(o.get('ate_m_online'))} | "
                      f"{_f(o.get('ate_m_offline'))} | {_f(None if diff is None else 100 * diff, 1)} % | "
                      f"{'yes' if o.get('within_5pct') else 'no'} |")
+    lines += [f"\nWarning ({o['sequence']}, {o['mode']}): {o['warning']}." for o in online if o.get("warning")]
     return "\n".join(lines)
 
 

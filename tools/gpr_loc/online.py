@@ -32,6 +32,8 @@ class OnlineRun:
     log_dir: Path
     replay_output: str
     record_output: str
+    #: set when the run completed but a node did not stop cleanly afterwards (needed SIGTERM/SIGKILL)
+    stop_warning: str | None = None
 
 
 def _cli(*args: str) -> list[str]:
@@ -85,6 +87,10 @@ def run_online(bag: Path, out_dir: Path, *, params: Path | None = None, rate: fl
         finally:
             rec_rc = _stop(recorder)
             graph_rc = _stop(graph)
-    if rec_rc != 0 or graph_rc != 0:
+    if rec_rc != 0:
         raise GprLocError(f"online run: recorder exited {rec_rc}, graph exited {graph_rc}; see {out_dir}")
-    return OnlineRun(rec_bag, log_dir, replay_out, (out_dir / "record.log").read_text())
+    # The replay and the recording are complete here; a node that hangs at its stop is a defect to
+    # report, not a reason to throw the run away.
+    warning = (None if graph_rc == 0 else
+               f"the graph exited {graph_rc} when stopped after the run (see {out_dir / 'launch.log'})")
+    return OnlineRun(rec_bag, log_dir, replay_out, (out_dir / "record.log").read_text(), warning)
