@@ -9,6 +9,7 @@ ahead of the node's clock).
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -23,8 +24,10 @@ from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 from std_msgs.msg import Header
 
+from gpr_common import stamps
 from gpr_common.config import Config, ParamSpec
 from gpr_common.counters import InputCounters
+from gpr_common.ros.convert import stamp_to_ns
 from gpr_common.ros.qos import RELIABLE_QOS
 from gpr_common.ros.runner import params_files
 from gpr_common.stamps import stamp_problem
@@ -119,6 +122,23 @@ class GprNode(Node, Generic[C]):
     def stamp_problem(self, t_ns: int) -> str | None:
         """Why a header stamp [int ns] is unusable (`gpr_common.stamps`: unset, far future), or None."""
         return stamp_problem(t_ns, self.get_clock().now().nanoseconds, max_future_ns=self._max_future_ns)
+
+    def pair_problem(self, msg: Any, order: stamps.StampOrder) -> tuple[str | None, str | None]:
+        """The checks of a gpr_msgs/BScanPair's timing before it is used: the drop reason (None: use
+        it) and the stream order's verdict (`stamps.JUMP_BACK` when the stream restarted). Reasons:
+        ``trace_interval`` (not finite and positive), the header stamp's `stamp_problem`,
+        ``interval_not_positive`` (prev_stamp not before the stamp), `stamps.DUPLICATE`,
+        `stamps.BACKWARDS`. The caller accepts the stamp into `order` once it has used the pair."""
+        if not (math.isfinite(msg.trace_interval_s) and msg.trace_interval_s > 0.0):
+            return "trace_interval", None
+        t_ns = stamp_to_ns(msg.header.stamp)
+        problem = self.stamp_problem(t_ns)
+        if problem is None and stamp_to_ns(msg.prev_stamp) >= t_ns:
+            problem = "interval_not_positive"
+        if problem is not None:
+            return problem, None
+        verdict = order.check(t_ns)
+        return (verdict, None) if verdict not in (None, stamps.JUMP_BACK) else (None, verdict)
 
     def drop(self, topic: str, reason: str) -> None:
         """Count a rejected message and log it (at most once a second per node)."""

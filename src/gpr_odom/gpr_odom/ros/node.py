@@ -147,19 +147,11 @@ class OdomNode(GprNode[OdomConfig]):
         if not (np.isfinite(prev).all() and np.isfinite(curr).all()):
             self.drop(PAIR_TOPIC, "non_finite")
             return None
-        if not (math.isfinite(msg.trace_interval_s) and msg.trace_interval_s > 0.0):
-            self.drop(PAIR_TOPIC, "trace_interval")
-            return None
-        t_prev, t_curr = stamp_to_ns(msg.prev_stamp), stamp_to_ns(msg.header.stamp)
-        problem = self.stamp_problem(t_curr)
-        if problem is None and t_curr <= t_prev:
-            problem = "interval_not_positive"
-        order = self.pair_order.check(t_curr) if problem is None else None
-        if order is not None and order != stamps.JUMP_BACK:
-            problem = order
+        problem, order = self.pair_problem(msg, self.pair_order)
         if problem is not None:
             self.drop(PAIR_TOPIC, problem)
             return None
+        t_prev, t_curr = stamp_to_ns(msg.prev_stamp), stamp_to_ns(msg.header.stamp)
         self.pair_order.accept(t_curr)
         if order == stamps.JUMP_BACK:
             self.stream_restarts += 1

@@ -13,7 +13,6 @@ behind the last pair's is a restarted stream (a bag loop): accepted, and counted
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -61,19 +60,11 @@ class SaliencyNode(GprNode[SaliencyConfig]):
         if prev.size != shape[0] * shape[1] or curr.size != shape[0] * shape[1]:
             self.drop(PAIR_TOPIC, "wrong_length")
             return
-        if not (math.isfinite(msg.trace_interval_s) and msg.trace_interval_s > 0.0):
-            self.drop(PAIR_TOPIC, "trace_interval")
-            return
-        t_ns = stamp_to_ns(msg.header.stamp)
-        problem = self.stamp_problem(t_ns)
-        if problem is None and stamp_to_ns(msg.prev_stamp) >= t_ns:
-            problem = "interval_not_positive"
-        order = self.order.check(t_ns) if problem is None else None
-        if order is not None and order != stamps.JUMP_BACK:
-            problem = order
+        problem, order = self.pair_problem(msg, self.order)
         if problem is not None:
             self.drop(PAIR_TOPIC, problem)
             return
+        t_ns = stamp_to_ns(msg.header.stamp)
         t0 = time.perf_counter()
         try:
             decision = self.gate.decide(prev.reshape(shape), curr.reshape(shape))
