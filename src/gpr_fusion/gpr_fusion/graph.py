@@ -80,6 +80,7 @@ import gtsam
 import numpy as np
 from gtsam.symbol_shorthand import B, V, X
 
+from gpr_common import stamps
 from gpr_fusion import inputs
 from gpr_fusion.alignment import align_gravity, initial_priors
 from gpr_fusion.config import FusionConfig
@@ -171,7 +172,7 @@ class FusionEstimator:
         self._isam_params.setOptimizationParams(gtsam.ISAM2GaussNewtonParams(c.wildfire_threshold))
         jump_ns = int(round(c.clock_jump_back_s * 1e9))
         self._gates = {
-            name: inputs.StampGate(jump_back_ns=jump_ns) for name in ("imu", "wheel", "gpr", "clock")
+            name: stamps.StampOrder(jump_back_ns=jump_ns) for name in ("imu", "wheel", "gpr", "clock")
         }
         self._counters = dict.fromkeys(inputs.COUNTER_NAMES, 0)
         self._resets: list[ResetEvent] = []
@@ -282,11 +283,11 @@ class FusionEstimator:
         now_ns = inputs.as_stamp(now_ns, "now_ns")
         gate = self._gates["clock"]
         verdict = gate.check(now_ns)
-        if verdict == inputs.JUMP_BACK:
+        if verdict == stamps.JUMP_BACK:
             self._reset(f"clock jumped back by {(gate.last_ns - now_ns) * 1e-9:.3f} s", now_ns, restart=True)
             self._gates["clock"].accept(now_ns)
             return None
-        if verdict != inputs.OK:
+        if verdict is not None:
             return None
         gate.accept(now_ns)
         if self._phase == INIT or not self._trigger.due_on_timer(now_ns):
@@ -395,11 +396,11 @@ class FusionEstimator:
     def _stamp_ok(self, stream: str, t_ns: int) -> bool:
         gate = self._gates[stream]
         verdict = gate.check(t_ns)
-        if verdict == inputs.JUMP_BACK:
+        if verdict == stamps.JUMP_BACK:
             jump_s = (gate.last_ns - t_ns) * 1e-9
             self._reset(f"{stream} stamp jumped back by {jump_s:.3f} s (bag loop?)", t_ns, restart=True)
-        elif verdict != inputs.OK:
-            self._counters[f"{stream}_rejected_{verdict}"] += 1
+        elif verdict is not None:
+            self._counters[f"{stream}_rejected_{inputs.STAMP_REJECTIONS[verdict]}"] += 1
             return False
         gate.accept(t_ns)
         return True

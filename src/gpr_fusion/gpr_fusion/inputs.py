@@ -10,13 +10,12 @@ import math
 
 import numpy as np
 
+from gpr_common import stamps
 from gpr_fusion.config import FusionConfig
 from gpr_fusion.errors import FusionInputError
 
-OK = "ok"
-DUPLICATE = "duplicate"
-BACKWARDS = "backwards"
-JUMP_BACK = "jump_back"
+#: The counter suffix of each `gpr_common.stamps.StampOrder` verdict that rejects a sample.
+STAMP_REJECTIONS = {stamps.DUPLICATE: "duplicate", stamps.BACKWARDS: "backwards"}
 
 
 def as_stamp(value: object, name: str) -> int:
@@ -72,34 +71,6 @@ def check_gpr(
     if not 0 <= t_end_ns - t_start_ns <= config.gpr_max_window_s * 1e9:
         return "window"
     return None
-
-
-class StampGate:
-    """Tracks the last accepted stamp of one stream.
-
-    `check(t_ns)` says OK (newer), DUPLICATE (equal), BACKWARDS (older by at most the jump
-    limit: rejected) or JUMP_BACK (older by more: a bag loop, the caller resets).
-    """
-
-    def __init__(self, *, jump_back_ns: int) -> None:
-        self._jump_back_ns = int(jump_back_ns)
-        self.last_ns: int | None = None
-
-    def check(self, t_ns: int) -> str:
-        """Classify `t_ns` against the last accepted stamp (does not accept it)."""
-        if self.last_ns is None or t_ns > self.last_ns:
-            return OK
-        if t_ns == self.last_ns:
-            return DUPLICATE
-        return JUMP_BACK if self.last_ns - t_ns > self._jump_back_ns else BACKWARDS
-
-    def accept(self, t_ns: int) -> None:
-        """Record `t_ns` as the newest stamp."""
-        self.last_ns = int(t_ns)
-
-    def clear(self) -> None:
-        """Forget the last stamp (after a reset)."""
-        self.last_ns = None
 
 
 #: Every counter the estimator keeps (the node publishes them on /diagnostics):
