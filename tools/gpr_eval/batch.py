@@ -79,3 +79,12 @@ def evaluate_folders(
     finally:
         bar.close()
     return [r for r in results if r is not None]
+
+
+def run_seconds(results: Sequence[SequenceResult]) -> tuple[float, float, dict[str, float]]:
+    """Seconds of data and of worker CPU over the results, and each stage's wall seconds summed."""
+    stages: dict[str, float] = {}
+    for r in results:
+        for k, v in r.stage_s.items():
+            stages[k] = stages.get(k, 0.0) + v
+    return sum(r.duration_s for r in results), sum(r.cpu_s for r in results), stages

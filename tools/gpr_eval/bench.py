@@ -51,17 +51,12 @@ def offline_benchmark(
     folders: Sequence[Path], config: PipelineConfig, paths: ModelPaths, *, jobs: int = 2, progress: bool = False
 ) -> dict[str, Any]:
     """Real-time factors of the offline pipeline over ``folders``: per stage and in total."""
-    from gpr_eval.batch import evaluate_folders
+    from gpr_eval.batch import evaluate_folders, run_seconds
 
     t0 = time.perf_counter()
     results = evaluate_folders(folders, config, paths, jobs=jobs, progress=progress)
     wall_s = time.perf_counter() - t0
-    data_s = sum(r.duration_s for r in results)
-    stages: dict[str, float] = {}
-    for r in results:
-        for k, v in r.stage_s.items():
-            stages[k] = stages.get(k, 0.0) + v
-    cpu_s = sum(r.cpu_s for r in results)
+    data_s, cpu_s, stages = run_seconds(results)
     return {
         "sequences": [r.name for r in results],
         "data_s": data_s,

@@ -92,7 +92,7 @@ def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
 def main(args: argparse.Namespace) -> int:
     from gpr_common.errors import ConfigError
     from gpr_eval import report
-    from gpr_eval.batch import evaluate_folders
+    from gpr_eval.batch import evaluate_folders, run_seconds
     from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import ModelPaths, PipelineConfig
     from gpr_odom.dataset import find_sequence_folders
@@ -122,12 +122,7 @@ def main(args: argparse.Namespace) -> int:
     results = evaluate_folders(folders, config, paths, modes=modes, jobs=args.jobs, plot_dir=plot_dir,
                                progress=not args.no_progress)
     wall_s = time.perf_counter() - t0
-    data_s = sum(r.duration_s for r in results)
-    stages: dict[str, float] = {}
-    for r in results:
-        for k, v in r.stage_s.items():
-            stages[k] = stages.get(k, 0.0) + v
-    cpu_s = sum(r.cpu_s for r in results)
+    data_s, cpu_s, stages = run_seconds(results)
     timing = {"wall_s": round(wall_s, 3), "data_s": round(data_s, 3), "jobs": args.jobs,
               "real_time_factor": round(data_s / wall_s, 2) if wall_s > 0 else None,
               "cpu_s": round(cpu_s, 3), "real_time_factor_per_core": round(data_s / cpu_s, 2) if cpu_s > 0 else None,
