@@ -40,8 +40,8 @@ class EvalConfig(Config):
         0.02, "bag time from the trace that completes a pair to its velocity reaching the fusion node "
         "(inference of both networks and the DDS hops)", unit="s", lo=0.0, hi=10.0,
     )
-    clock_period_s: float = param(0.01, "the replayer's /clock period (bag time)", unit="s", lo=1e-4, hi=1.0)
-    fusion_timer_period_s: float = param(0.02, "period of the fusion node's keyframe-timer check (ROS time)",
+    clock_period_s: float = param(0.05, "the replayer's /clock period (bag time)", unit="s", lo=1e-4, hi=1.0)
+    fusion_timer_period_s: float = param(0.05, "period of the fusion node's keyframe-timer check (ROS time)",
                                          unit="s", lo=1e-4, hi=1.0)
     preproc_idle_check_s: float = param(0.1, "period of the preproc node's idle-flush check (ROS time)",
                                         unit="s", lo=1e-3, hi=10.0)

@@ -11,3 +11,7 @@ class GprLocError(Exception):
 
 class ConfigError(GprLocError, ValueError):
     """A configuration value or file is invalid; the message names the source and field."""
+
+
+class MessageError(GprLocError, ValueError):
+    """A ROS message's bytes cannot be read (truncated, not CDR); the message names the topic."""

@@ -28,7 +28,7 @@ def test_replay_delivers_every_imu_and_trace_message_in_order_with_clock_advanci
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
 
-    from bag_convert.ros.replayer import REPLAY_QOS
+    from bag_convert.ros.replayer import REPLAY_QOS, ReplayOptions
     from gpr_msgs.msg import GprTrace
 
     bag = tmp_path / "bag"
@@ -55,9 +55,10 @@ def test_replay_delivers_every_imu_and_trace_message_in_order_with_clock_advanci
     assert got[m.TRACE_TOPIC] == seq.gpr.t_ns.tolist()
     assert f"published {len(seq.imu.t_ns):>8} {m.IMU_TOPIC}" in out
     clock = got["/clock"]
-    assert len(clock) > 100 and clock == sorted(clock)
-    assert clock[0] <= seq.imu.t_ns[0] + 10**7 and clock[-1] >= seq.imu.t_ns[-1] - 10**7
+    period_ns = int(ReplayOptions().clock_period_s * 1e9)
     bag_span_s = (seq.imu.t_ns[-1] - seq.gpr.t_ns[0]) * 1e-9
+    assert len(clock) >= 0.8 * bag_span_s / (period_ns * 1e-9) and clock == sorted(clock)
+    assert clock[0] <= seq.imu.t_ns[0] + period_ns and clock[-1] >= seq.imu.t_ns[-1] - period_ns
     assert time.monotonic() - t0 > bag_span_s / rate  # the bag's timing, scaled by the rate
 
 

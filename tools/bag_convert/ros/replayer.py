@@ -40,7 +40,9 @@ class ReplayOptions:
     loop: bool = False
     wait_for: tuple[tuple[str, int], ...] = ()
     wait_timeout_s: float = 30.0
-    clock_period_s: float = 0.01
+    # bag time between two /clock messages: every sim-time node wakes for each (at 0.01 s, 500 a second at
+    # 5x replay, the saliency node spent half its CPU on them); the offline mirror is gpr_eval.config
+    clock_period_s: float = 0.05
     # After the subscribers matched here, their side of the match may lag: a best-effort reader drops
     # what comes from a writer it has not matched yet (0.5 s lost the first few messages of a 5x
     # replay on a loaded 2-core machine).

@@ -34,6 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
+from gpr_common.ros.cdr import stamp_from_cdr
 from gpr_common.ros.convert import ns_to_stamp, stamp_to_ns
 
 IMU_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -62,15 +63,17 @@ def main(argv: list[str] | None = None) -> int:
     diagnostics: dict[str, dict[str, str]] = {}
     state = {"imu_sub": None, "last_imu_wall": None, "bumped": False}
 
-    def on_imu(msg: Imu, info: dict) -> None:
-        imu.append((stamp_to_ns(msg.header.stamp), time.monotonic_ns(), int(info["received_timestamp"])))
+    # raw: only the stamp is read (decoding every Imu cost this probe 11 % of a core at 5x)
+    def on_imu(data: bytes, info: dict) -> None:
+        imu.append((stamp_from_cdr(data, "/imu/data"), time.monotonic_ns(), int(info["received_timestamp"])))
         sub = state["imu_sub"]
         for _ in range(1000):  # take what else is waiting: one executor cycle per message falls behind at 5x
             with sub.handle:
                 taken = sub.handle.take_message(sub.msg_type, sub.raw)
             if taken is None:
                 break
-            imu.append((stamp_to_ns(taken[0].header.stamp), time.monotonic_ns(), int(taken[1]["received_timestamp"])))
+            stamp_ns = stamp_from_cdr(taken[0], "/imu/data")
+            imu.append((stamp_ns, time.monotonic_ns(), int(taken[1]["received_timestamp"])))
         state["last_imu_wall"] = time.monotonic()
 
     def on_odom(msg: Odometry, info: dict) -> None:
@@ -87,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         while not stop["requested"]:
             executor.spin_once(timeout_sec=0.02)
             if state["imu_sub"] is None and node.count_subscribers("/imu/data") >= 1:
-                state["imu_sub"] = node.create_subscription(Imu, "/imu/data", on_imu, IMU_QOS)
+                state["imu_sub"] = node.create_subscription(Imu, "/imu/data", on_imu, IMU_QOS, raw=True)
             last = state["last_imu_wall"]
             if not state["bumped"] and last is not None and time.monotonic() - last > args.idle:
                 clock_pub.publish(Clock(clock=ns_to_stamp(imu[-1][0] + int(args.clock_bump * 1e9))))

@@ -9,8 +9,8 @@ node drops before the estimator sees it: a stamp unset (0) or far ahead of the n
 (``stamp_unset``, ``stamp_future``: `gpr_common.stamps`), which the estimator would take for a
 clock that jumped.
 
-Sensor input is polled: the /imu/data and /wheel/odometry subscriptions sit in a callback group
-the executor never waits on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
+Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions
+sit in a callback group the executor never waits on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
 message waiting on either and feeds them to the estimator merged by stamp (each stream in its
 own arrival order). rclpy costs ~0.2 ms of executor work per wake-up; woken per message (1000
 IMU messages a second at 5x replay) the node needed 40 % of a core and fell seconds behind when
@@ -21,32 +21,30 @@ IMU, the timer made keyframes at /clock and every queued sample became `imu_late
 3135 of 6000).
 
 Both sensor subscriptions are raw: the node reads the few fields it uses (stamp, specific force,
-rate; stamp, forward speed, its variance) straight from the CDR bytes (`imu_from_cdr`,
-`wheel_from_cdr`), 3 us a message where rclpy's deserialisation took 110 us (Imu) on this
-machine.
+rate; stamp, forward speed, its variance) straight from the CDR bytes (`gpr_common.ros.cdr`).
 """
 
 from __future__ import annotations
 
 import heapq
-import struct
 
-import numpy as np
 from geometry_msgs.msg import TransformStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
-from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 from tf2_msgs.msg import TFMessage
 
+from gpr_common.errors import MessageError
+from gpr_common.ros.cdr import imu_from_cdr, wheel_from_cdr
 from gpr_common.ros.convert import ns_to_stamp, stamp_to_ns
 from gpr_common.ros.node import GprNode
+from gpr_common.ros.polling import PolledGroup, take_waiting
 from gpr_common.ros.qos import LINK_QOS, RELIABLE_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
 from gpr_fusion.config import FusionConfig
-from gpr_fusion.errors import FusionError, FusionInputError
+from gpr_fusion.errors import FusionError
 from gpr_fusion.graph import FusionEstimator
 from gpr_fusion.inputs import COUNTER_NAMES
 from gpr_fusion.state import Estimate, Update
@@ -56,49 +54,9 @@ WHEEL_TOPIC = "/wheel/odometry"
 GPR_TOPIC = "/gpr/velocity"
 ODOM_TOPIC = "/odometry"
 IMU_RATE_TOPIC = "/odometry/imu_rate"
-TIMER_CHECK_S = 0.02  # how often the keyframe timer is looked at (ROS time)
+TIMER_CHECK_S = 0.05  # how often the keyframe timer is looked at (ROS time)
 INPUT_POLL_S = 0.005  # wall time between two looks at the sensor subscriptions (at most this much latency)
-MAX_TAKE = 1000  # sensor messages taken per subscription per look: /clock and timers still get their turn
 _WHEEL, _IMU = 0, 1  # at equal stamps a wheel sample goes first (it belongs to the keyframe the IMU sample makes)
-
-
-def _cdr_start(data: bytes, what: str) -> tuple[str, int, int]:
-    """(struct byte order, stamp [ns], offset of the first field after the header) of a CDR message."""
-    if len(data) < 16 or data[1] not in (0, 1):
-        raise FusionInputError(f"gpr_fusion: {what}: not a CDR message ({len(data)} bytes)")
-    order = "<" if data[1] == 1 else ">"
-    sec, nanosec, frame_len = struct.unpack_from(order + "iII", data, 4)
-    return order, sec * 1_000_000_000 + nanosec, 16 + frame_len
-
-
-def _align8(offset: int) -> int:
-    # CDR aligns a float64 to 8 bytes counted from the end of the 4-byte encapsulation header
-    return 4 + ((offset - 4 + 7) & ~7)
-
-
-def imu_from_cdr(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
-    """sensor_msgs/Imu CDR bytes -> (stamp [ns], linear_acceleration (3,), angular_velocity (3,))."""
-    order, t_ns, offset = _cdr_start(data, IMU_TOPIC)
-    offset = _align8(offset)  # orientation (4), its covariance (9), then angular_velocity
-    try:
-        gyro = struct.unpack_from(order + "3d", data, offset + 13 * 8)
-        accel = struct.unpack_from(order + "3d", data, offset + 25 * 8)
-    except struct.error:
-        raise FusionInputError(f"gpr_fusion: {IMU_TOPIC}: truncated message ({len(data)} bytes)") from None
-    return t_ns, np.array(accel), np.array(gyro)
-
-
-def wheel_from_cdr(data: bytes) -> tuple[int, float, float]:
-    """nav_msgs/Odometry CDR bytes -> (stamp [ns], twist.twist.linear.x, twist.covariance[0])."""
-    order, t_ns, offset = _cdr_start(data, WHEEL_TOPIC)
-    try:
-        (child_len,) = struct.unpack_from(order + "I", data, 4 + ((offset - 4 + 3) & ~3))
-        offset = _align8(4 + ((offset - 4 + 3) & ~3) + 4 + child_len)  # then pose (7 + 36), twist (6), cov
-        v_fwd, _ = struct.unpack_from(order + "dd", data, offset + 43 * 8)
-        (variance,) = struct.unpack_from(order + "d", data, offset + 49 * 8)
-    except struct.error:
-        raise FusionInputError(f"gpr_fusion: {WHEEL_TOPIC}: truncated message ({len(data)} bytes)") from None
-    return t_ns, v_fwd, variance
 
 
 def _rejections(stream: str) -> tuple[str, ...]:
@@ -115,19 +73,6 @@ _REJECTIONS = {IMU_TOPIC: _rejections("imu"), WHEEL_TOPIC: _rejections("wheel"),
 INPUT_QOS = QoSProfile(depth=6000, history=SENSOR_QOS.history, reliability=SENSOR_QOS.reliability)
 
 
-class _Polled(CallbackGroup):
-    """A callback group the executor never waits on or runs: the node takes its messages itself."""
-
-    def can_execute(self, entity: object) -> bool:
-        return False
-
-    def beginning_execution(self, entity: object) -> bool:
-        return False
-
-    def ending_execution(self, entity: object) -> None:
-        pass
-
-
 class FusionNode(GprNode[FusionConfig]):
     def __init__(self) -> None:
         super().__init__("gpr_fusion", FusionConfig)
@@ -138,7 +83,7 @@ class FusionNode(GprNode[FusionConfig]):
         self.imu_rate_pub = (self.create_publisher(Odometry, IMU_RATE_TOPIC, RELIABLE_QOS)
                              if self.config.publish_imu_rate else None)
         self.tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE_QOS) if self.config.publish_tf else None
-        polled = _Polled()
+        polled = PolledGroup()
         self.imu_sub = self.create_subscription(Imu, IMU_TOPIC, self.on_imu, INPUT_QOS, raw=True,
                                                 callback_group=polled)
         self.wheel_sub = self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, INPUT_QOS, raw=True,
@@ -160,8 +105,8 @@ class FusionNode(GprNode[FusionConfig]):
     def take_sensors(self, *, imu: list[bytes] | None = None, wheel: list[bytes] | None = None) -> None:
         """Feed `imu`, `wheel` (CDR) and every message waiting on their subscriptions to the estimator, by stamp."""
         imu, wheel = imu or [], wheel or []
-        _take_waiting(self.imu_sub, imu)
-        _take_waiting(self.wheel_sub, wheel)
+        take_waiting(self.imu_sub, imu)
+        take_waiting(self.wheel_sub, wheel)
         streams = (self._decode(IMU_TOPIC, imu_from_cdr, imu, _IMU), self._decode(WHEEL_TOPIC, wheel_from_cdr, wheel,
                                                                                   _WHEEL))
         for t_ns, kind, fields in heapq.merge(*streams, key=lambda item: (item[0], item[1])):
@@ -182,8 +127,8 @@ class FusionNode(GprNode[FusionConfig]):
             self.counters.receive(topic)
             try:
                 t_ns, *fields = decode(data)
-            except FusionInputError as exc:
-                self.drop(topic, str(exc))
+            except MessageError as exc:
+                self.drop(topic, f"gpr_fusion: {exc}")
                 continue
             if self._bad_stamp(topic, t_ns):
                 continue
@@ -294,16 +239,6 @@ class FusionNode(GprNode[FusionConfig]):
         t.x, t.y, t.z = (float(v) for v in e.p_odom_m)
         r.x, r.y, r.z, r.w = (float(v) for v in e.quat_xyzw)
         return tf
-
-
-def _take_waiting(sub, out: list) -> None:  # noqa: ANN001 - an rclpy Subscription
-    """Append to `out` the messages waiting on `sub` (at most MAX_TAKE), as the executor would take them."""
-    for _ in range(MAX_TAKE):
-        with sub.handle:
-            taken = sub.handle.take_message(sub.msg_type, sub.raw)
-        if taken is None:
-            return
-        out.append(taken[0])
 
 
 def main() -> None:

@@ -10,6 +10,9 @@ A thin adapter around `gpr_odom.inference.OdomEstimator`:
 - ``direction_source: wheel``: the sign of the speed is the sign of the wheel encoder's
   displacement over the pair interval (from /wheel/odometry twist.linear.x); a pair whose
   interval the wheel history does not cover is dropped and counted. ``none``: unsigned speed.
+  The wheel subscription is polled (`gpr_common.ros.polling`): its messages are taken in a batch
+  before each estimate and every `WHEEL_POLL_S` of wall time, and read from their CDR bytes, so
+  the 50 Hz stream (250 Hz at 5x replay) does not wake the node once per message.
 
 Output: geometry_msgs/TwistWithCovarianceStamped, twist.linear.x = distance / dt of the two
 window stamps, stamped at the interval midpoint, frame `frame_id` (base_link), variance in
@@ -30,11 +33,15 @@ from dataclasses import dataclass
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 from std_msgs.msg import Header
 
 from gpr_common import stamps
+from gpr_common.errors import MessageError
+from gpr_common.ros.cdr import wheel_from_cdr
 from gpr_common.ros.convert import from_float32_field, ns_to_stamp, stamp_to_ns
 from gpr_common.ros.node import GprNode
+from gpr_common.ros.polling import PolledGroup, take_waiting
 from gpr_common.ros.qos import LINK_QOS, SENSOR_QOS
 from gpr_common.ros.runner import run_node
 from gpr_msgs.msg import BScanPair, SaliencyDecision
@@ -50,6 +57,7 @@ WHEEL_TOPIC = "/wheel/odometry"
 VELOCITY_TOPIC = "/gpr/velocity"
 WHEEL_JUMP_BACK_NS = 1_000_000_000  # a wheel stamp this far back is a restarted stream (bag loop)
 PAIR_JUMP_BACK_NS = 1_000_000_000  # so is a pair stamp this far back
+WHEEL_POLL_S = 0.1  # wall time between two takes of the waiting wheel messages
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,8 +89,11 @@ class OdomNode(GprNode[OdomConfig]):
         self.pub = self.create_publisher(TwistWithCovarianceStamped, VELOCITY_TOPIC, LINK_QOS)
         self.subscribe(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
         self.subscribe(SaliencyDecision, DECISION_TOPIC, self.on_decision, LINK_QOS)
+        self.wheel_sub = None
         if self.direction is not None:
-            self.subscribe(Odometry, WHEEL_TOPIC, self.on_wheel, SENSOR_QOS)
+            self.wheel_sub = self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, SENSOR_QOS, raw=True,
+                                                      callback_group=PolledGroup())
+            self.create_timer(WHEEL_POLL_S, self.take_wheel, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.set_diagnostic("model", self.estimator.model_id)
         self.set_diagnostic("mode", "intermittent (gated)" if cfg.gate else "continuous (every pair)")
         self.set_diagnostic("site", cfg.site or "unknown (blind scale)")
@@ -116,23 +127,33 @@ class OdomNode(GprNode[OdomConfig]):
         if self.config.gate:
             self._handle(self.matcher.add("decision", int(msg.pair_index), bool(msg.salient)), DECISION_TOPIC)
 
-    def on_wheel(self, msg: Odometry) -> None:
-        self.counters.receive(WHEEL_TOPIC)
-        assert self.direction is not None
-        t_ns = stamp_to_ns(msg.header.stamp)
-        problem = self.stamp_problem(t_ns)
-        if problem is not None:
-            self.drop(WHEEL_TOPIC, problem)
-            return
-        last = self.direction.last_stamp_ns
-        if last is not None and t_ns < last - WHEEL_JUMP_BACK_NS:
-            self.direction.clear()
-        try:
-            self.direction.push(t_ns, float(msg.twist.twist.linear.x))
-        except OdomInputError as exc:
-            self.drop(WHEEL_TOPIC, "stamp_backwards" if "increase" in str(exc) else "non_finite")
-            return
-        self.counters.accept(WHEEL_TOPIC)
+    def on_wheel(self, data: bytes) -> None:
+        """(Not called by the executor: the subscription is polled.) One message, as if taken."""
+        self.take_wheel([data])
+
+    def take_wheel(self, messages: list[bytes] | None = None) -> None:
+        """Push `messages` (CDR) and every wheel message waiting on the subscription into the history."""
+        assert self.direction is not None and self.wheel_sub is not None
+        for data in take_waiting(self.wheel_sub, messages or []):
+            self.counters.receive(WHEEL_TOPIC)
+            try:
+                t_ns, v_mps, _ = wheel_from_cdr(data, WHEEL_TOPIC)
+            except MessageError:
+                self.drop(WHEEL_TOPIC, "undecodable")
+                continue
+            problem = self.stamp_problem(t_ns)
+            if problem is not None:
+                self.drop(WHEEL_TOPIC, problem)
+                continue
+            last = self.direction.last_stamp_ns
+            if last is not None and t_ns < last - WHEEL_JUMP_BACK_NS:
+                self.direction.clear()
+            try:
+                self.direction.push(t_ns, v_mps)
+            except OdomInputError as exc:
+                self.drop(WHEEL_TOPIC, "stamp_backwards" if "increase" in str(exc) else "non_finite")
+                continue
+            self.counters.accept(WHEEL_TOPIC)
 
     def _check_pair(self, msg: BScanPair) -> _Pair | None:
         rows, cols = int(msg.rows), int(msg.cols)
@@ -183,6 +204,7 @@ class OdomNode(GprNode[OdomConfig]):
     def estimate_and_publish(self, pair: _Pair) -> None:
         sign = 1.0
         if self.direction is not None:
+            self.take_wheel()
             d = self.direction.direction(pair.t_prev_ns, pair.t_curr_ns)
             if d is None:
                 self.drop(PAIR_TOPIC, "no_wheel_direction")

@@ -1,4 +1,4 @@
-"""The fusion node reads its sensor messages from CDR bytes: the same numbers rclpy deserialises."""
+"""Sensor fields read from CDR bytes (`gpr_common.ros.cdr`) are the numbers rclpy deserialises."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ def test_imu_fields_read_from_cdr_equal_the_message_serialised_by_rclpy(frame_id
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import Imu
 
-    from gpr_fusion.ros.node import imu_from_cdr
+    from gpr_common.ros.cdr import imu_from_cdr
 
     rng = np.random.default_rng(len(frame_id))
     msg = Imu()
@@ -38,7 +38,7 @@ def test_wheel_speed_and_variance_read_from_cdr_equal_the_message_serialised_by_
     from nav_msgs.msg import Odometry
     from rclpy.serialization import serialize_message
 
-    from gpr_fusion.ros.node import wheel_from_cdr
+    from gpr_common.ros.cdr import wheel_from_cdr
 
     rng = np.random.default_rng(len(frame_id) + 7 * len(child_frame_id))
     msg = Odometry(child_frame_id=child_frame_id)
@@ -56,11 +56,11 @@ def test_truncated_or_foreign_bytes_are_one_input_error_naming_the_topic():
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import Imu
 
-    from gpr_fusion.errors import FusionInputError
-    from gpr_fusion.ros.node import imu_from_cdr, wheel_from_cdr
+    from gpr_common.errors import MessageError
+    from gpr_common.ros.cdr import imu_from_cdr, wheel_from_cdr
 
     data = serialize_message(Imu())
-    with pytest.raises(FusionInputError, match="/imu/data: truncated"):
+    with pytest.raises(MessageError, match="/imu/data: truncated"):
         imu_from_cdr(data[:100])
-    with pytest.raises(FusionInputError, match="/wheel/odometry: not a CDR message"):
+    with pytest.raises(MessageError, match="/wheel/odometry: not a CDR message"):
         wheel_from_cdr(b"\x00\x07" + data[2:])

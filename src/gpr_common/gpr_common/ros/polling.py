@@ -1,0 +1,38 @@
+"""Polled subscriptions: the node takes their messages itself, in batches, when it chooses.
+
+rclpy costs ~0.2 ms of executor work per wake-up. A subscription the executor waits on wakes the
+node once per message (1000 IMU messages a second at 5x replay); a polled one is read by a timer
+or at the moment its data is needed, every waiting message at once.
+"""
+
+from __future__ import annotations
+
+from rclpy.callback_groups import CallbackGroup
+
+#: messages taken per subscription per look: /clock and timers still get their turn
+MAX_TAKE = 1000
+
+
+class PolledGroup(CallbackGroup):
+    """A callback group the executor never waits on or runs: the node takes its messages itself."""
+
+    def can_execute(self, entity: object) -> bool:
+        return False
+
+    def beginning_execution(self, entity: object) -> bool:
+        return False
+
+    def ending_execution(self, entity: object) -> None:
+        pass
+
+
+def take_waiting(sub, out: list, limit: int = MAX_TAKE) -> list:  # noqa: ANN001 - an rclpy Subscription
+    """Append to `out` the messages waiting on `sub` (at most `limit`), as the executor would take them;
+    returns `out`."""
+    for _ in range(limit):
+        with sub.handle:
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+        if taken is None:
+            break
+        out.append(taken[0])
+    return out
