@@ -1,0 +1,142 @@
+"""Analysis: where GPR-OdomNet's per-sequence scale bias comes from, and whether a data change cures it.
+
+Run (from the repository root):
+
+    python bench/bench_odom_bias.py [--weights FILE]
+    python bench/bench_odom_bias.py --train-extra 12 --recipe shipped --out /tmp/odom_b.pt
+
+Without ``--train-extra`` it evaluates ``--weights`` (default: the shipped GPR-OdomNet) on the public
+test split and prints, per sequence, the scale bias (sum estimated / sum true - 1, in %) on the
+pairs the shipped HVS gate keeps and on all pairs, the wheel encoder's over the gate's pairs, the
+mean true and estimated distance per pair, and the bias on the pairs whose reflector SNR (from the
+generator's truth sidecar) is in the top 50 / 25 / 10 %; then per site the mean |bias| and RMSE.
+
+With ``--train-extra N`` it first generates N more 80 s training sequences per site (seeds 200..,
+never a benchmark seed) into ``--extra-dir``, trains on them plus the benchmark's training split
+(the benchmark's validation sequences stay the validation sequences) with the current recipe
+(`TrainConfig` defaults) or the shipped weights' (``--recipe shipped``: depth_pool 2, no mean-trace
+removal, fixed pairs, no speed augmentation, EMA or scale calibration), writes ``--out`` and
+evaluates it. Analysis only: the shipped weights come from ``gpr-loc train odom``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+SITES = ("gates_g", "nsh_b", "nsh_h")
+SHIPPED_RECIPE = {"pairs_per_epoch": 0, "speed_factor_min": 1.0, "speed_factor_max": 1.0, "ema_decay": 0.0,
+                  "calibrate_scale": False, "epochs": 10, "patience": 4}
+
+
+def _bias_pct(est: np.ndarray, true: np.ndarray) -> float:
+    return 100.0 * (est.sum() / true.sum() - 1.0) if est.size else float("nan")
+
+
+def train_with_extra(args: argparse.Namespace) -> Path:
+    from gpr_odom.config import LabelConfig, ModelConfig, TrainConfig
+    from gpr_odom.dataset import load_pairs
+    from gpr_odom.train import assemble, train_odomnet, validation_sequences
+    from gpr_odom.weights import save_weights
+    from gpr_preproc.config import PreprocConfig
+    from gpr_sim.benchmark import BenchmarkSequence, load_benchmark
+    from gpr_sim.sequence import sequence_name, simulate_to
+
+    folders = []
+    for site in SITES:
+        extra = [BenchmarkSequence(site, 200 + i, 80.0, "train") for i in range(args.train_extra)]
+        # the extra ones first: the benchmark's last sequences per site stay the validation ones
+        for entry in extra + load_benchmark().select(split="train", site=site):
+            where = args.extra_dir if entry.seed >= 200 else args.data_dir
+            folder = where / sequence_name(entry.config())
+            folders.append(folder if folder.is_dir() else simulate_to(where, entry.config()))
+    shipped = args.recipe == "shipped"
+    tcfg = dataclasses.replace(TrainConfig(time_budget_s=args.time_budget), **(SHIPPED_RECIPE if shipped else {}))
+    mcfg = ModelConfig(depth_pool=2, remove_mean_trace=False) if shipped else ModelConfig()
+    lcfg, pcfg = LabelConfig(), PreprocConfig()
+    pairs = load_pairs(folders, labels=lcfg, progress=True)
+    val = validation_sequences([p.name for p in pairs], [p.site for p in pairs], tcfg.val_sequences)
+    ts = assemble(pairs, sites=mcfg.sites, val_fraction=tcfg.val_fraction, window_traces=pcfg.window_traces,
+                  pair_step_traces=pcfg.pair_step_traces, val_sequences=val)
+    print(f"{len(folders)} training sequences, {len(ts)} labelled pairs", flush=True)
+    result = train_odomnet(ts, model_cfg=mcfg, train_cfg=tcfg, progress=True,
+                           log_path=args.out.with_suffix(".log.jsonl"))
+    manifest = {
+        "preproc_config": pcfg.to_mapping(), "label_config": lcfg.to_mapping(), "train_config": tcfg.to_mapping(),
+        "data": {"source": f"benchmark train split + {args.train_extra} extra seeds per site", "seeds": None,
+                 "sequences": [n for n in ts.names if n not in val], "validation_sequences": list(val)},
+        "metrics": result.metrics, "history": result.history,
+        "variance_model": {k: v.to_list() for k, v in result.variance_model.items()},
+    }
+    save_weights(args.out, result.model, manifest)
+    m = result.metrics
+    print(f"best epoch {m['best_epoch']} of {m['epochs_run']} ({m['stop_reason']}), validation RMSE "
+          f"{m['val_rmse_m'] * 100:.2f} cm; wrote {args.out}")
+    return args.out
+
+
+def evaluate(weights: Path | None, data_dir: Path) -> None:
+    from gpr_eval.pipeline import ModelPaths, prepare_sequence
+    from gpr_preproc.config import PreprocConfig
+    from gpr_saliency.labels import reflector_snr
+    from gpr_sim.benchmark import load_benchmark
+    from gpr_sim.sequence import sequence_name
+    from gpr_sim.truth import load_truth, truth_path
+
+    per_site: dict[str, dict[str, list]] = {s: {k: [] for k in ("sal", "all", "wheel", "se", "se_sal")} for s in SITES}
+    print(f"{'sequence':12s} {'bias kept':>9s} {'all':>6s} {'wheel':>6s} {'true/pair':>9s} {'est/pair':>8s} "
+          f"{'top50 snr':>9s} {'top25':>6s} {'top10':>6s}  [%, m]")
+    for entry in load_benchmark().select(split="test"):
+        folder = data_dir / sequence_name(entry.config())
+        if not folder.is_dir():
+            sys.exit(f"{folder}: missing (gpr-loc simulate --benchmark test --out {data_dir})")
+        t = prepare_sequence(folder, paths=ModelPaths(odom=weights), variants=("hvs",)).pairs
+        ok = t.valid & np.isfinite(t.dist_m)
+        true, est, wheel = np.abs(t.true_m), t.dist_m, np.abs(t.wheel_m)
+        kept = ok & t.salient["hvs"]
+        tops = []
+        if truth_path(folder).is_file():
+            tr = load_truth(folder)
+            snr = reflector_snr(tr.trace_t_ns, tr.trace_reflector_energy, t.t_prev_ns, t.t_curr_ns,
+                                noise_sigma_counts=float(tr.noise_sigma_counts), samples_per_trace=201,
+                                window_traces=PreprocConfig().window_traces)
+            for q in (0.5, 0.75, 0.9):
+                top = ok & np.isfinite(snr) & (snr >= np.nanquantile(snr[ok], q))
+                tops.append(_bias_pct(est[top], true[top]))
+        row = per_site[entry.site]
+        row["sal"].append(_bias_pct(est[kept], true[kept]))
+        row["all"].append(_bias_pct(est[ok], true[ok]))
+        row["wheel"].append(_bias_pct(wheel[kept], true[kept]))
+        row["se"] += list((est[ok] - true[ok]) ** 2)
+        row["se_sal"] += list((est[kept] - true[kept]) ** 2)
+        print(f"{entry.site + '_' + str(entry.seed):12s} {row['sal'][-1]:+9.1f} {row['all'][-1]:+6.1f} "
+              f"{row['wheel'][-1]:+6.1f} {true[ok].mean():9.3f} {est[ok].mean():8.3f} "
+              + " ".join(f"{x:+6.1f}" for x in tops))
+    print(f"\n{'site':8s} mean |bias| kept / all / wheel [%]   RMSE all / kept [cm]")
+    for site, row in per_site.items():
+        print(f"{site:8s} {np.mean(np.abs(row['sal'])):6.2f} {np.mean(np.abs(row['all'])):6.2f} "
+              f"{np.mean(np.abs(row['wheel'])):6.2f}        {100 * np.sqrt(np.mean(row['se'])):6.2f} "
+              f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python bench/bench_odom_bias.py", description=__doc__.split("\n\n")[0])
+    p.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped ones)")
+    p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), help="benchmark sequences")
+    p.add_argument("--train-extra", type=int, default=0, help="train first, with N extra sequences per site")
+    p.add_argument("--extra-dir", type=Path, default=Path("data/extra"), help="where the extra sequences go")
+    p.add_argument("--recipe", choices=("current", "shipped"), default="current", help="training recipe")
+    p.add_argument("--time-budget", type=float, default=330.0, help="training wall-time budget [s]")
+    p.add_argument("--out", type=Path, default=Path("/tmp/odom_bias_study.pt"), help="weights to write")
+    args = p.parse_args(argv)
+    weights = train_with_extra(args) if args.train_extra > 0 else args.weights
+    evaluate(weights, args.data_dir)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
