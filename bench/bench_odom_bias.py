@@ -22,11 +22,11 @@ evaluates it. Analysis only: the shipped weights come from ``gpr-loc train odom`
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
 SHIPPED_RECIPE = {"pairs_per_epoch": 0, "speed_factor_min": 1.0, "speed_factor_max": 1.0, "ema_decay": 0.0,
@@ -55,7 +55,10 @@ def train_with_extra(args: argparse.Namespace) -> Path:
             folder = where / sequence_name(entry.config())
             folders.append(folder if folder.is_dir() else simulate_to(where, entry.config()))
     shipped = args.recipe == "shipped"
-    tcfg = dataclasses.replace(TrainConfig(time_budget_s=args.time_budget), **(SHIPPED_RECIPE if shipped else {}))
+    given = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
+    overrides = {**(SHIPPED_RECIPE if shipped else {}), **given}
+    tcfg = TrainConfig.from_mapping({**TrainConfig(time_budget_s=args.time_budget).to_mapping(), **overrides},
+                                    source="--set")
     mcfg = ModelConfig(depth_pool=2, remove_mean_trace=False) if shipped else ModelConfig()
     lcfg, pcfg = LabelConfig(), PreprocConfig()
     pairs = load_pairs(folders, labels=lcfg, progress=True)
@@ -130,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--train-extra", type=int, default=0, help="train first, with N extra sequences per site")
     p.add_argument("--extra-dir", type=Path, default=Path("data/extra"), help="where the extra sequences go")
     p.add_argument("--recipe", choices=("current", "shipped"), default="current", help="training recipe")
+    p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="TrainConfig overrides")
     p.add_argument("--time-budget", type=float, default=330.0, help="training wall-time budget [s]")
     p.add_argument("--out", type=Path, default=Path("/tmp/odom_bias_study.pt"), help="weights to write")
     args = p.parse_args(argv)

@@ -12,7 +12,7 @@ import pytest
 from gpr_odom.config import SITES, TrainConfig
 from gpr_odom.dataset import pairs_from_sequence
 from gpr_odom.errors import DatasetError
-from gpr_odom.train import assemble, sample_pairs, train_odomnet, validation_sequences
+from gpr_odom.train import assemble, sample_pairs, superpose_mirror, train_odomnet, validation_sequences
 
 
 @pytest.fixture
@@ -125,3 +125,17 @@ def test_gpr_loc_train_with_an_unknown_site_is_one_line_and_exit_2(tmp_path):
                              "--out", str(tmp_path / "x.pt")], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2 and "--sites: unknown mars" in result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_superposition_gives_the_windows_of_the_block_plus_its_mirror_image_with_the_same_centre_interval():
+    import torch
+
+    k, w = 8, 64
+    block = torch.randn(3, 201, k + w)
+    prev, curr = superpose_mirror(block[..., :w], block[..., k:])
+    both = block + block.flip(-1)
+    torch.testing.assert_close(prev, both[..., :w])
+    torch.testing.assert_close(curr, both[..., k:])
+    # window centres (w - 1) / 2 and k + (w - 1) / 2 mirror onto each other: the same interval, the same label
+    centres = np.array([(w - 1) / 2, k + (w - 1) / 2])
+    np.testing.assert_array_equal(np.sort((k + w - 1) - centres), centres)

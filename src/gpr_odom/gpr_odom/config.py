@@ -168,6 +168,12 @@ class TrainConfig(Config):
         0.5, "probability of the time-reversal augmentation (windows mirrored and swapped: backward motion)",
         lo=0.0, hi=1.0,
     )
+    superpose_prob: float = param(
+        0.5, "augmentation: probability that a pair's block of k + W traces is added to its own mirror image "
+        "(the same ground seen backwards: the window-centre interval maps onto itself, so the label is exact) - "
+        "twice the echoes per metre at the same speed, so the speed cannot be read from how many echoes a window "
+        "holds", lo=0.0, hi=1.0,
+    )
     noise_std: float = param(
         0.1, "augmentation: white Gaussian noise added to both windows of a training pair, its sigma drawn "
         "per pair uniformly from 0 to this (windows have unit RMS; an amplitude scale would be a no-op)",

@@ -15,9 +15,16 @@
   no longer read the speed from what kind of ground a sequence shows. Only the traces before a
   sequence's held-out tail are cut from. ``pairs_per_epoch`` = 0: one pass over the fixed pairs.
 - Targets: the unsigned label distance (the network cannot see direction).
-- Augmentation: time reversal (both windows mirrored along the track and swapped: the same
-  ground passed backwards, the same distance: valid because the target is unsigned) with
-  probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
+- Augmentation: superposition (`superpose_prob`): the pair's block of k + W traces plus its own
+  mirror image, i.e. ``prev + mirror(curr)`` and ``curr + mirror(prev)``. Echoes add linearly, the
+  mirrored block is the same ground passed backwards, and the interval between the two window
+  centres maps onto itself, so the label is exact; the window holds twice the echoes per metre at
+  the same speed, which stops the network from reading the speed off the echo density of the ground
+  it was trained on (test split, 24 training sequences per site: RMSE 10.5 / 9.5 / 11.5 cm without,
+  8.9 / 7.5 / 6.5 cm with: ``bench/bench_odom_bias.py --train-extra 12 --set superpose_prob=0``
+  against ``=0.5``). Time reversal (both windows mirrored along
+  the track and swapped: the same ground passed backwards, the same distance: valid because the
+  target is unsigned) with probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
   windows; the unknown site with probability `site_dropout` (trains the blind scale).
 - Optimiser: AdamW; the learning rate decays along a cosine to 5 % over the run, the run's
   progress being the larger of epochs done / `epochs` and time spent / `time_budget_s` (so it
@@ -295,6 +302,16 @@ def _batches(
         yield i / order.size, prev, curr, ts.target_m[b], ts.site[b]
 
 
+def superpose_mirror(prev: torch.Tensor, curr: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The pair of (block + its mirror image), block = the k + W traces the pair was cut from.
+
+    prev, curr ``(B, R, W)`` (curr = prev's block shifted by k traces) -> ``prev + mirror(curr)``,
+    ``curr + mirror(prev)``, both ``(B, R, W)``: mirroring the block swaps and mirrors the windows,
+    and maps the interval between the two window centres onto itself (same label).
+    """
+    return prev + curr.flip(-1), curr + prev.flip(-1)
+
+
 @torch.no_grad()
 def _ema_update(avg: torch.nn.Module, live: torch.nn.Module, decay: float) -> None:
     """avg's parameters and float buffers (batch-norm statistics: their own running means over a few
@@ -373,6 +390,10 @@ def train_odomnet(
                     group["lr"] = tcfg.lr * _cosine(done)
                 prev, curr = torch.from_numpy(prev).to(device), torch.from_numpy(curr).to(device)
                 n = prev.shape[0]
+                if tcfg.superpose_prob > 0:
+                    sup = torch.from_numpy(rng.random(n) < tcfg.superpose_prob).to(device)[:, None, None]
+                    both = superpose_mirror(prev, curr)
+                    prev, curr = torch.where(sup, both[0], prev), torch.where(sup, both[1], curr)
                 flip = torch.from_numpy(rng.random(n) < tcfg.flip_prob).to(device)[:, None, None]
                 prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
                 if tcfg.noise_std > 0:
