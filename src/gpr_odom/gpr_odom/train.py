@@ -20,7 +20,7 @@
   mirrored block is the same ground passed backwards, and the interval between the two window
   centres maps onto itself, so the label is exact; the window holds twice the echoes per metre at
   the same speed, which stops the network from reading the speed off the echo density of the ground
-  it was trained on (test split, 24 training sequences per site: RMSE 10.5 / 9.5 / 11.5 cm without,
+  it was trained on (test split, 24 training sequences per site: RMSE 9.4 / 7.8 / 6.6 cm without,
   8.9 / 7.5 / 6.5 cm with: ``bench/bench_odom_bias.py --train-extra 12 --set superpose_prob=0``
   against ``=0.5``). Time reversal (both windows mirrored along
   the track and swapped: the same ground passed backwards, the same distance: valid because the
