@@ -6,10 +6,13 @@ Run (from the repository root):
     python bench/bench_odom_bias.py --train-extra 12 --recipe shipped --out /tmp/odom_b.pt
 
 Without ``--train-extra`` it evaluates ``--weights`` (default: the shipped GPR-OdomNet) on the public
-test split and prints, per sequence, the scale bias (sum estimated / sum true - 1, in %) on the
-pairs the shipped HVS gate keeps and on all pairs, the wheel encoder's over the gate's pairs, the
-mean true and estimated distance per pair, and the bias on the pairs whose reflector SNR (from the
-generator's truth sidecar) is in the top 50 / 25 / 10 %; then per site the mean |bias| and RMSE.
+test split and prints, per sequence: the scale bias (sum estimated / sum true - 1, in %) on the pairs
+the shipped HVS gate keeps, on all pairs, and the wheel encoder's over the gate's pairs; the mean true
+and estimated distance per pair; the bias on the pairs whose reflector SNR (from the generator's truth
+sidecar) is in the top 50 / 25 / 10 %; the bias on the pairs the gate keeps at ``--threshold``; and
+RMSE and bias on the constant-speed pairs, those whose label (the track distance between the window
+centres) is within 1 cm of the mean distance per k traces over the pair's whole k + W-trace span.
+Then per site the mean |bias| and RMSE.
 
 With ``--train-extra N`` it first generates N more 80 s training sequences per site (seeds 200..,
 never a benchmark seed) into ``--extra-dir``, trains on them plus the benchmark's training split
@@ -82,7 +85,21 @@ def train_with_extra(args: argparse.Namespace) -> Path:
     return args.out
 
 
-def evaluate(weights: Path | None, data_dir: Path) -> None:
+def _span_step_m(prepared, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """Mean track distance per k traces (N,) over each pair's whole span of k + W traces."""
+    from gpr_odom.config import LabelConfig
+    from gpr_odom.dataset import cumulative_arc_m
+    from gpr_preproc.config import PreprocConfig
+
+    pcfg = PreprocConfig()
+    steps = pcfg.window_traces / pcfg.pair_step_traces + 1
+    t_grid, arc = cumulative_arc_m(prepared.gt_t_ns, prepared.gt_p_m, LabelConfig())
+    mid = (t_prev_ns + t_curr_ns) / 2.0
+    half = (t_curr_ns - t_prev_ns) * steps / 2.0
+    return (np.interp(mid + half, t_grid, arc) - np.interp(mid - half, t_grid, arc)) / steps
+
+
+def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
     from gpr_eval.pipeline import ModelPaths, prepare_sequence
     from gpr_preproc.config import PreprocConfig
     from gpr_saliency.labels import reflector_snr
@@ -90,14 +107,17 @@ def evaluate(weights: Path | None, data_dir: Path) -> None:
     from gpr_sim.sequence import sequence_name
     from gpr_sim.truth import load_truth, truth_path
 
-    per_site: dict[str, dict[str, list]] = {s: {k: [] for k in ("sal", "all", "wheel", "se", "se_sal")} for s in SITES}
+    keys = ("sal", "all", "wheel", "se", "se_sal", "thr")
+    per_site: dict[str, dict[str, list]] = {s: {k: [] for k in keys} for s in SITES}
     print(f"{'sequence':12s} {'bias kept':>9s} {'all':>6s} {'wheel':>6s} {'true/pair':>9s} {'est/pair':>8s} "
-          f"{'top50 snr':>9s} {'top25':>6s} {'top10':>6s}  [%, m]")
+          f"{'top50 snr':>9s} {'top25':>6s} {'top10':>6s} {f'gate>={threshold:g}':>9s} "
+          f"{'const-speed n, RMSE, bias':>26s}  [%, m, cm]")
     for entry in load_benchmark().select(split="test"):
         folder = data_dir / sequence_name(entry.config())
         if not folder.is_dir():
             sys.exit(f"{folder}: missing (gpr-loc simulate --benchmark test --out {data_dir})")
-        t = prepare_sequence(folder, paths=ModelPaths(odom=weights), variants=("hvs",)).pairs
+        prepared = prepare_sequence(folder, paths=ModelPaths(odom=weights), variants=("hvs",))
+        t = prepared.pairs
         ok = t.valid & np.isfinite(t.dist_m)
         true, est, wheel = np.abs(t.true_m), t.dist_m, np.abs(t.wheel_m)
         kept = ok & t.salient["hvs"]
@@ -110,7 +130,11 @@ def evaluate(weights: Path | None, data_dir: Path) -> None:
             for q in (0.5, 0.75, 0.9):
                 top = ok & np.isfinite(snr) & (snr >= np.nanquantile(snr[ok], q))
                 tops.append(_bias_pct(est[top], true[top]))
+        above = ok & (t.scores["hvs"] >= threshold)
+        const = ok & (np.abs(true - _span_step_m(prepared, t.t_prev_ns, t.t_curr_ns)) < 0.01)
+        const_rmse_cm = 100 * np.sqrt(np.mean((est[const] - true[const]) ** 2)) if const.any() else float("nan")
         row = per_site[entry.site]
+        row["thr"].append(_bias_pct(est[above], true[above]))
         row["sal"].append(_bias_pct(est[kept], true[kept]))
         row["all"].append(_bias_pct(est[ok], true[ok]))
         row["wheel"].append(_bias_pct(wheel[kept], true[kept]))
@@ -118,11 +142,14 @@ def evaluate(weights: Path | None, data_dir: Path) -> None:
         row["se_sal"] += list((est[kept] - true[kept]) ** 2)
         print(f"{entry.site + '_' + str(entry.seed):12s} {row['sal'][-1]:+9.1f} {row['all'][-1]:+6.1f} "
               f"{row['wheel'][-1]:+6.1f} {true[ok].mean():9.3f} {est[ok].mean():8.3f} "
-              + " ".join(f"{x:+6.1f}" for x in tops))
-    print(f"\n{'site':8s} mean |bias| kept / all / wheel [%]   RMSE all / kept [cm]")
+              + " ".join(f"{x:+6.1f}" for x in tops)
+              + f" {row['thr'][-1]:+9.1f} {int(const.sum()):12d} {const_rmse_cm:6.2f} "
+              f"{_bias_pct(est[const], true[const]):+6.1f}")
+    print(f"\n{'site':8s} mean |bias| kept / all / wheel / gate>={threshold:g} [%]   RMSE all / kept [cm]")
     for site, row in per_site.items():
         print(f"{site:8s} {np.mean(np.abs(row['sal'])):6.2f} {np.mean(np.abs(row['all'])):6.2f} "
-              f"{np.mean(np.abs(row['wheel'])):6.2f}        {100 * np.sqrt(np.mean(row['se'])):6.2f} "
+              f"{np.mean(np.abs(row['wheel'])):6.2f} {np.nanmean(np.abs(row['thr'])):6.2f}        "
+              f"{100 * np.sqrt(np.mean(row['se'])):6.2f} "
               f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}")
 
 
@@ -133,12 +160,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--train-extra", type=int, default=0, help="train first, with N extra sequences per site")
     p.add_argument("--extra-dir", type=Path, default=Path("data/extra"), help="where the extra sequences go")
     p.add_argument("--recipe", choices=("current", "shipped"), default="current", help="training recipe")
+    p.add_argument("--threshold", type=float, default=0.5, help="a stricter gate threshold to compare (default 0.5)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="TrainConfig overrides")
     p.add_argument("--time-budget", type=float, default=330.0, help="training wall-time budget [s]")
     p.add_argument("--out", type=Path, default=Path("/tmp/odom_bias_study.pt"), help="weights to write")
     args = p.parse_args(argv)
     weights = train_with_extra(args) if args.train_extra > 0 else args.weights
-    evaluate(weights, args.data_dir)
+    evaluate(weights, args.data_dir, args.threshold)
     return 0
 
 
