@@ -5,12 +5,16 @@ once per case (``tried``: how many bad inputs or faults it applied; ``survived``
 the graph came through as required). With ``GPR_LOC_RELIABILITY_JSON`` set (``make reliability``),
 the session writes every record to that file; ``python -m gpr_loc.reliability README.md`` renders it
 as the README's summary table. Without the variable nothing is written.
+
+The graph tests start the launched graph and a replay of their bag with ``launch_and_replay``.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -53,3 +57,24 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     rows = sorted((asdict(r) for r in _RECORDS), key=lambda r: (r["area"], r["component"], r["case"]))
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     Path(out).write_text(json.dumps({"exit_status": int(exitstatus), "trials": rows}, indent=1) + "\n")
+
+
+#: what a replay waits for: the fusion node's IMU, the preproc node's traces, both wheel readers
+GRAPH_SUBSCRIBERS = ("/imu/data", "/gpr/trace", "/wheel/odometry:2")
+
+
+@pytest.fixture
+def launch_and_replay(start_process, tmp_path: Path):  # noqa: ANN001, ANN201
+    """``start(bag, rate, launch_flags, replay_flags) -> (launcher, replay)``: `gpr-loc launch
+    --use-sim-time` (logs in ``tmp_path / "logs"``) as a started process, then `gpr-loc replay BAG
+    --rate RATE` waiting for the graph's subscribers, as a Popen with text pipes."""
+
+    def start(bag: Path, rate: float, launch_flags: tuple[str, ...] = (), replay_flags: tuple[str, ...] = ()):  # noqa: ANN202
+        launcher = start_process(sys.executable, "-m", "gpr_loc.cli", "launch", "--use-sim-time", *launch_flags,
+                                 "--log-dir", str(tmp_path / "logs"), name="launch")
+        replay = subprocess.Popen([sys.executable, "-m", "gpr_loc.cli", "replay", str(bag), "--rate", str(rate),
+                                   *replay_flags, "--wait-for", *GRAPH_SUBSCRIBERS],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        return launcher, replay
+
+    return start

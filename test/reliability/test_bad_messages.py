@@ -107,6 +107,17 @@ class Harness:
         value = (self.latest if counters is None else counters).get(key, "0")
         return int(value) if value.lstrip("-").isdigit() else 0
 
+    def start(self, start_process, pubs: list, *args: str, diagnostics: bool = True):  # noqa: ANN001, ANN201
+        """The node in its own process (``--ros-args`` DIAG_PERIOD + `args`), returned once each of the
+        probe's publishers `pubs` has its one subscriber (and, with `diagnostics`, a first report came)."""
+        node = start_process(sys.executable, "-m", f"{self.node_name}.ros.node", "--ros-args", *DIAG_PERIOD, *args,
+                             name=self.node_name)
+        ready = self.probe.spin_until(
+            lambda: sum(p.get_subscription_count() for p in pubs) == len(pubs) and (self.latest or not diagnostics),
+            timeout_s=60)
+        assert ready, node.output()
+        return node
+
     def publish(self, pub, topic: str, msg) -> None:  # noqa: ANN001
         pub.publish(msg)
         self.sent[topic] += 1
@@ -234,9 +245,7 @@ def test_preproc_drops_and_counts_every_bad_trace_and_keeps_making_finite_pairs_
     probe.node.create_subscription(BScanPair, "/gpr/bscan_pair", pairs.append, LINK_QOS)
     pub = probe.node.create_publisher(GprTrace, topic, RELIABLE_QOS)
     h = Harness(probe, "gpr_preproc")
-    node = start_process(sys.executable, "-m", "gpr_preproc.ros.node", "--ros-args", *DIAG_PERIOD,
-                         name="gpr_preproc")
-    assert probe.spin_until(lambda: pub.get_subscription_count() == 1 and h.latest, timeout_s=60), node.output()
+    node = h.start(start_process, [pub])
     state = {"t": now_ns() - 300 * 10**9}
 
     def trace(t_ns: int) -> GprTrace:
@@ -365,9 +374,7 @@ def test_saliency_drops_and_counts_every_bad_pair_and_keeps_deciding_in_order(pr
     probe.node.create_subscription(SaliencyDecision, "/gpr/saliency", decisions.append, LINK_QOS)
     pub = probe.node.create_publisher(BScanPair, topic, LINK_QOS)
     h = Harness(probe, "gpr_saliency")
-    node = start_process(sys.executable, "-m", "gpr_saliency.ros.node", "--ros-args", *DIAG_PERIOD,
-                         name="gpr_saliency")
-    assert probe.spin_until(lambda: pub.get_subscription_count() == 1 and h.latest, timeout_s=60), node.output()
+    node = h.start(start_process, [pub])
     state = {"t": now_ns() - 300 * 10**9, "i": 0}
 
     def good(n: int, dt_s: float = 0.05) -> Counter:
@@ -433,11 +440,8 @@ def test_odom_drops_and_counts_every_bad_pair_decision_and_wheel_message_and_kee
     decision_pub = probe.node.create_publisher(SaliencyDecision, decision_topic, LINK_QOS)
     wheel_pub = probe.node.create_publisher(Odometry, wheel_topic, RELIABLE_QOS)
     h = Harness(probe, "gpr_odom")
-    node = start_process(sys.executable, "-m", "gpr_odom.ros.node", "--ros-args", *DIAG_PERIOD,
-                         "-p", "site:=nsh_b", "-p", "gate:=true", "-p", "direction_source:=wheel", name="gpr_odom")
-    ready = probe.spin_until(lambda: pair_pub.get_subscription_count() + decision_pub.get_subscription_count()
-                             + wheel_pub.get_subscription_count() == 3 and h.latest, timeout_s=60)
-    assert ready, node.output()
+    node = h.start(start_process, [pair_pub, decision_pub, wheel_pub],
+                   "-p", "site:=nsh_b", "-p", "gate:=true", "-p", "direction_source:=wheel")
     probe.spin_for(0.5)  # the node's side of the wheel match may come a little after ours
     state = {"t": now_ns() - 300 * 10**9, "i": 0, "wheel_t": None}
     state["wheel_t"] = state["t"] - PAIR_STEP_NS
@@ -566,14 +570,10 @@ def test_fusion_drops_and_counts_every_bad_imu_wheel_and_gpr_message_and_keeps_i
     gpr_pub = probe.node.create_publisher(TwistWithCovarianceStamped, gpr_topic, LINK_QOS)
     clock_pub = probe.node.create_publisher(Clock, "/clock", RELIABLE_QOS)
     h = Harness(probe, "gpr_fusion")
-    node = start_process(sys.executable, "-m", "gpr_fusion.ros.node", "--ros-args", *DIAG_PERIOD,
-                         "-p", "use_sim_time:=true", name="gpr_fusion")
+    node = h.start(start_process, [imu_pub, wheel_pub, gpr_pub, clock_pub], "-p", "use_sim_time:=true",
+                   diagnostics=False)
     t0 = 1_700_000_000 * 10**9
     state = {"k": 0, "t": t0, "last_wheel": None, "last_gpr": None}
-    ready = probe.spin_until(lambda: imu_pub.get_subscription_count() + wheel_pub.get_subscription_count()
-                             + gpr_pub.get_subscription_count() + clock_pub.get_subscription_count() == 4,
-                             timeout_s=60)
-    assert ready, node.output()
     clock_pub.publish(Clock(clock=ns_to_stamp(t0)))
     assert probe.spin_until(lambda: bool(h.latest), timeout_s=30), node.output()  # diagnostics run on sim time
 

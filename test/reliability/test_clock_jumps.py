@@ -8,8 +8,6 @@ give the same trajectory as the first.
 from __future__ import annotations
 
 import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -29,7 +27,7 @@ NEAR_M = 0.15  # for all
 
 
 def test_after_each_bag_loop_every_node_starts_over_and_the_second_pass_repeats_the_first_trajectory(
-    tmp_path, probe, start_process, trials
+    tmp_path, probe, launch_and_replay, trials
 ):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import TwistWithCovarianceStamped
@@ -60,11 +58,7 @@ def test_after_each_bag_loop_every_node_starts_over_and_the_second_pass_repeats_
     probe.node.create_subscription(TwistWithCovarianceStamped, "/gpr/velocity",
                                    lambda m: velocities[-1].append(stamp_to_ns(m.header.stamp)), LINK_QOS)
     probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, RELIABLE_QOS)
-    launcher = start_process(sys.executable, "-m", "gpr_loc.cli", "launch", "--use-sim-time", "--fail-fast",
-                             "--log-dir", str(tmp_path / "logs"), name="launch")
-    replay = subprocess.Popen([sys.executable, "-m", "gpr_loc.cli", "replay", str(bag), "--rate", str(RATE), "--loop",
-                               "--wait-for", "/imu/data", "/gpr/trace", "/wheel/odometry:2"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launcher, replay = launch_and_replay(bag, RATE, ("--fail-fast",), replay_flags=("--loop",))
     try:
         # stop 2 s before the end of the second pass: no third pass starts
         assert probe.spin_until(lambda: len(passes) >= 2, timeout_s=120), "no second pass of /odometry"

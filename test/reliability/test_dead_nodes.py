@@ -12,8 +12,6 @@ from __future__ import annotations
 import os
 import re
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -31,7 +29,7 @@ TIMER_S = 0.25  # FusionConfig.keyframe_timer_interval_s: no keyframe interval i
 
 
 def test_odometry_goes_on_while_gpr_odom_is_dead_and_gpr_is_fused_again_after_the_launcher_restarts_it(
-    tmp_path, probe, start_process, trials
+    tmp_path, probe, launch_and_replay, trials
 ):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import TwistWithCovarianceStamped
@@ -64,11 +62,7 @@ def test_odometry_goes_on_while_gpr_odom_is_dead_and_gpr_is_fused_again_after_th
     probe.node.create_subscription(TwistWithCovarianceStamped, "/gpr/velocity",
                                    lambda m: velocity_wall.append(time.monotonic()), LINK_QOS)
     probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, RELIABLE_QOS)
-    launcher = start_process(sys.executable, "-m", "gpr_loc.cli", "launch", "--use-sim-time", "--respawn",
-                             "--log-dir", str(tmp_path / "logs"), name="launch")
-    replay = subprocess.Popen([sys.executable, "-m", "gpr_loc.cli", "replay", str(bag), "--rate", str(RATE),
-                               "--wait-for", "/imu/data", "/gpr/trace", "/wheel/odometry:2"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launcher, replay = launch_and_replay(bag, RATE, ("--respawn",))
     try:
         assert probe.spin_until(lambda: odometry_ns and odometry_ns[-1] - odometry_ns[0] >= KILL_AT_S * 1e9,
                                 timeout_s=120), f"no /odometry {KILL_AT_S:g} s into the replay"

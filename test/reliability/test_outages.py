@@ -8,8 +8,6 @@ for 1 s, the wheel encoder for 10 s, the GPR for 30 s. The whole graph runs on i
 from __future__ import annotations
 
 import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -87,7 +85,7 @@ class GraphWatch:
 
 
 def test_odometry_continues_through_imu_wheel_and_gpr_outages_with_growing_covariance_and_recovers(
-    tmp_path, probe, start_process, trials
+    tmp_path, probe, launch_and_replay, trials
 ):
     """One run, three outages; each is recorded as survived only when all its checks hold."""
     seq = simulate_to(tmp_path / "data", SimConfig(site="nsh_h", seed=902, duration_s=DURATION_S))
@@ -100,11 +98,7 @@ def test_odometry_continues_through_imu_wheel_and_gpr_outages_with_growing_covar
     with AnyReader([full]) as reader:
         t0_ns = reader.start_time
     watch = GraphWatch(probe, t0_ns)
-    launcher = start_process(sys.executable, "-m", "gpr_loc.cli", "launch", "--use-sim-time", "--fail-fast",
-                             "--log-dir", str(tmp_path / "logs"), name="launch")
-    replay = subprocess.Popen([sys.executable, "-m", "gpr_loc.cli", "replay", str(bag), "--rate", str(RATE),
-                               "--wait-for", "/imu/data", "/gpr/trace", "/wheel/odometry:2"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launcher, replay = launch_and_replay(bag, RATE, ("--fail-fast",))
     try:
         assert probe.spin_until(lambda: replay.poll() is not None, timeout_s=240), "the replay did not finish"
         # the last /diagnostics comes with the node's clock: wait until one covers the end of the bag
