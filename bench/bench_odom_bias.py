@@ -11,7 +11,13 @@ the shipped HVS gate keeps, on all pairs, and the wheel encoder's over the gate'
 and estimated distance per pair; the bias on the pairs whose reflector SNR (from the generator's truth
 sidecar) is in the top 50 / 25 / 10 %; the bias on the pairs the gate keeps at ``--threshold``; and
 RMSE and bias on the constant-speed pairs, those whose label (the track distance between the window
-centres) is within 1 cm of the mean distance per k traces over the pair's whole k + W-trace span.
+centres) is within 1 cm of the mean distance per k traces over the pair's whole k + W-trace span;
+and the wave-speed floor on the kept pairs: the bias of an ideal reader of the hyperbolas, which sees
+the speed relative to the local wave speed (truth sidecar) and converts it with the site's mean, i.e.
+sum(true * mean / local) / sum(true) - 1 (DESIGN.md section 5: what no GPR odometry can remove);
+and the noise share of the kept pairs' bias: the expected |bias| that the per-pair scatter alone
+gives, once each sequence's own bias is taken out (block sums of 16 consecutive kept pairs, so that
+the errors of overlapping windows count together; sqrt(2 / pi) times the standard deviation).
 Then per site the mean |bias| and RMSE.
 
 With ``--train-extra N`` it first generates N more 80 s training sequences per site (seeds 200..,
@@ -40,6 +46,18 @@ def _bias_pct(est: np.ndarray, true: np.ndarray) -> float:
     return 100.0 * (est.sum() / true.sum() - 1.0) if est.size else float("nan")
 
 
+def _noise_bias_pct(est: np.ndarray, true: np.ndarray, block: int = 16) -> float:
+    """Expected |bias| [%] from the scatter of est (N,) about (1 + the sequence's bias) * true (N,),
+    in time order: the variance of the sum from the sums of blocks of ``block`` pairs."""
+    n = est.size // block
+    if n < 2:
+        return float("nan")
+    resid = est - true * est.sum() / true.sum()
+    sums = resid[: n * block].reshape(n, block).sum(axis=1)
+    sigma = np.sqrt(sums.var(ddof=1) * est.size / block) / true.sum()
+    return 100.0 * np.sqrt(2.0 / np.pi) * sigma
+
+
 def train_with_extra(args: argparse.Namespace) -> Path:
     from gpr_odom.config import LabelConfig, ModelConfig, TrainConfig
     from gpr_odom.dataset import load_pairs
@@ -62,7 +80,9 @@ def train_with_extra(args: argparse.Namespace) -> Path:
     overrides = {**(SHIPPED_RECIPE if shipped else {}), **given}
     tcfg = TrainConfig.from_mapping({**TrainConfig(time_budget_s=args.time_budget).to_mapping(), **overrides},
                                     source="--set")
-    mcfg = ModelConfig(depth_pool=2, remove_mean_trace=False) if shipped else ModelConfig()
+    model_given = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.model_set)}
+    base = ModelConfig(depth_pool=2, remove_mean_trace=False) if shipped else ModelConfig()
+    mcfg = ModelConfig.from_mapping({**base.to_mapping(), **model_given}, source="--model-set")
     lcfg, pcfg = LabelConfig(), PreprocConfig()
     pairs = load_pairs(folders, labels=lcfg, progress=True)
     val = validation_sequences([p.name for p in pairs], [p.site for p in pairs], tcfg.val_sequences)
@@ -107,11 +127,11 @@ def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
     from gpr_sim.sequence import sequence_name
     from gpr_sim.truth import load_truth, truth_path
 
-    keys = ("sal", "all", "wheel", "se", "se_sal", "thr")
+    keys = ("sal", "all", "wheel", "se", "se_sal", "thr", "floor", "noise")
     per_site: dict[str, dict[str, list]] = {s: {k: [] for k in keys} for s in SITES}
     print(f"{'sequence':12s} {'bias kept':>9s} {'all':>6s} {'wheel':>6s} {'true/pair':>9s} {'est/pair':>8s} "
           f"{'top50 snr':>9s} {'top25':>6s} {'top10':>6s} {f'gate>={threshold:g}':>9s} "
-          f"{'const-speed n, RMSE, bias':>26s}  [%, m, cm]")
+          f"{'const-speed n, RMSE, bias':>26s} {'floor':>6s} {'noise':>6s}  [%, m, cm]")
     for entry in load_benchmark().select(split="test"):
         folder = data_dir / sequence_name(entry.config())
         if not folder.is_dir():
@@ -121,9 +141,11 @@ def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
         ok = t.valid & np.isfinite(t.dist_m)
         true, est, wheel = np.abs(t.true_m), t.dist_m, np.abs(t.wheel_m)
         kept = ok & t.salient["hvs"]
-        tops = []
+        tops, floor = [], float("nan")
         if truth_path(folder).is_file():
             tr = load_truth(folder)
+            v_local = np.interp((t.t_prev_ns + t.t_curr_ns) / 2.0, tr.trace_t_ns, tr.trace_wave_speed_mpns)
+            floor = _bias_pct(true[kept] * tr.wave_speed_mean_mpns / v_local[kept], true[kept])
             snr = reflector_snr(tr.trace_t_ns, tr.trace_reflector_energy, t.t_prev_ns, t.t_curr_ns,
                                 noise_sigma_counts=float(tr.noise_sigma_counts), samples_per_trace=201,
                                 window_traces=PreprocConfig().window_traces)
@@ -135,6 +157,8 @@ def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
         const_rmse_cm = 100 * np.sqrt(np.mean((est[const] - true[const]) ** 2)) if const.any() else float("nan")
         row = per_site[entry.site]
         row["thr"].append(_bias_pct(est[above], true[above]))
+        row["floor"].append(floor)
+        row["noise"].append(_noise_bias_pct(est[kept], true[kept]))
         row["sal"].append(_bias_pct(est[kept], true[kept]))
         row["all"].append(_bias_pct(est[ok], true[ok]))
         row["wheel"].append(_bias_pct(wheel[kept], true[kept]))
@@ -144,13 +168,15 @@ def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
               f"{row['wheel'][-1]:+6.1f} {true[ok].mean():9.3f} {est[ok].mean():8.3f} "
               + " ".join(f"{x:+6.1f}" for x in tops)
               + f" {row['thr'][-1]:+9.1f} {int(const.sum()):12d} {const_rmse_cm:6.2f} "
-              f"{_bias_pct(est[const], true[const]):+6.1f}")
-    print(f"\n{'site':8s} mean |bias| kept / all / wheel / gate>={threshold:g} [%]   RMSE all / kept [cm]")
+              f"{_bias_pct(est[const], true[const]):+6.1f} {floor:+6.2f} {row['noise'][-1]:6.2f}")
+    print(f"\n{'site':8s} mean |bias| kept / all / wheel / gate>={threshold:g} / floor / noise [%]   "
+          "RMSE all / kept [cm]   mean signed bias kept [%]")
     for site, row in per_site.items():
         print(f"{site:8s} {np.mean(np.abs(row['sal'])):6.2f} {np.mean(np.abs(row['all'])):6.2f} "
-              f"{np.mean(np.abs(row['wheel'])):6.2f} {np.nanmean(np.abs(row['thr'])):6.2f}        "
+              f"{np.mean(np.abs(row['wheel'])):6.2f} {np.nanmean(np.abs(row['thr'])):6.2f} "
+              f"{np.nanmean(np.abs(row['floor'])):6.2f} {np.nanmean(row['noise']):6.2f}        "
               f"{100 * np.sqrt(np.mean(row['se'])):6.2f} "
-              f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}")
+              f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}   {np.mean(row['sal']):+6.2f}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -162,6 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--recipe", choices=("current", "shipped"), default="current", help="training recipe")
     p.add_argument("--threshold", type=float, default=0.5, help="a stricter gate threshold to compare (default 0.5)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="TrainConfig overrides")
+    p.add_argument("--model-set", nargs="*", default=[], metavar="FIELD=VALUE", help="ModelConfig overrides")
     p.add_argument("--time-budget", type=float, default=330.0, help="training wall-time budget [s]")
     p.add_argument("--out", type=Path, default=Path("/tmp/odom_bias_study.pt"), help="weights to write")
     args = p.parse_args(argv)
