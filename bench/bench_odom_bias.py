@@ -58,6 +58,12 @@ def _noise_bias_pct(est: np.ndarray, true: np.ndarray, block: int = 16) -> float
     return 100.0 * np.sqrt(2.0 / np.pi) * sigma
 
 
+def _with_overrides(base, items: list[str], flag: str):  # noqa: ANN001, ANN202 - a gpr_common Config
+    """``base`` (a config) with the ``FIELD=VALUE`` items (values read as YAML) of ``flag`` applied."""
+    given = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in items)}
+    return type(base).from_mapping({**base.to_mapping(), **given}, source=flag)
+
+
 def train_with_extra(args: argparse.Namespace) -> Path:
     from gpr_odom.config import LabelConfig, ModelConfig, TrainConfig
     from gpr_odom.dataset import load_pairs
@@ -76,13 +82,10 @@ def train_with_extra(args: argparse.Namespace) -> Path:
             folder = where / sequence_name(entry.config())
             folders.append(folder if folder.is_dir() else simulate_to(where, entry.config()))
     shipped = args.recipe == "shipped"
-    given = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
-    overrides = {**(SHIPPED_RECIPE if shipped else {}), **given}
-    tcfg = TrainConfig.from_mapping({**TrainConfig(time_budget_s=args.time_budget).to_mapping(), **overrides},
-                                    source="--set")
-    model_given = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.model_set)}
-    base = ModelConfig(depth_pool=2, remove_mean_trace=False) if shipped else ModelConfig()
-    mcfg = ModelConfig.from_mapping({**base.to_mapping(), **model_given}, source="--model-set")
+    train_base = TrainConfig(time_budget_s=args.time_budget, **(SHIPPED_RECIPE if shipped else {}))
+    tcfg = _with_overrides(train_base, args.set, "--set")
+    model_base = ModelConfig(depth_pool=2, remove_mean_trace=False) if shipped else ModelConfig()
+    mcfg = _with_overrides(model_base, args.model_set, "--model-set")
     lcfg, pcfg = LabelConfig(), PreprocConfig()
     pairs = load_pairs(folders, labels=lcfg, progress=True)
     val = validation_sequences([p.name for p in pairs], [p.site for p in pairs], tcfg.val_sequences)

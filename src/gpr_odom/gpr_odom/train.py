@@ -22,9 +22,9 @@
   the same speed, which stops the network from reading the speed off the echo density of the ground
   it was trained on (test split, 24 training sequences per site: RMSE 9.4 / 7.8 / 6.6 cm without,
   8.9 / 7.5 / 6.5 cm with: ``bench/bench_odom_bias.py --train-extra 12 --set superpose_prob=0``
-  against ``=0.5``). Time reversal (both windows mirrored along
-  the track and swapped: the same ground passed backwards, the same distance: valid because the
-  target is unsigned) with probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
+  against ``=0.5``). Time reversal (both windows mirrored along the track and swapped: the same
+  ground passed backwards, the same distance: valid because the target is unsigned) with
+  probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
   windows; the unknown site with probability `site_dropout` (trains the blind scale).
 - Optimiser: AdamW; the learning rate decays along a cosine to 5 % over the run, the run's
   progress being the larger of epochs done / `epochs` and time spent / `time_budget_s` (so it
