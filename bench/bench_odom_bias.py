@@ -2,7 +2,7 @@
 
 Run (from the repository root):
 
-    python bench/bench_odom_bias.py [--weights FILE]
+    python bench/bench_odom_bias.py [--weights FILE [FILE ...]]
     python bench/bench_odom_bias.py --train-extra 12 --recipe shipped --out /tmp/odom_b.pt
 
 Without ``--train-extra`` it evaluates ``--weights`` (default: the shipped GPR-OdomNet) on the public
@@ -17,8 +17,14 @@ the speed relative to the local wave speed (truth sidecar) and converts it with 
 sum(true * mean / local) / sum(true) - 1 (DESIGN.md section 5: what no GPR odometry can remove);
 and the noise share of the kept pairs' bias: the expected |bias| that the per-pair scatter alone
 gives, once each sequence's own bias is taken out (block sums of 16 consecutive kept pairs, so that
-the errors of overlapping windows count together; sqrt(2 / pi) times the standard deviation).
-Then per site the mean |bias| and RMSE.
+the errors of overlapping windows count together; sqrt(2 / pi) times the standard deviation);
+and the share of the kept pairs' bias that comes from standing pairs (true distance below 3 cm per
+k traces: a standing cart shows the same flat picture as a moving one over featureless ground).
+Then per site the mean |bias| and RMSE. The test split is preprocessed and gated once; with several
+``--weights`` each gets these tables, and then one table compares them: mean |bias| per site as
+estimated and with the standing pairs read exactly, the mean of their estimates (an ensemble), and
+the mean pairwise correlation of their per-sequence biases (near 1: the error belongs to the
+sequences' ground, not to one training run).
 
 With ``--train-extra N`` it first generates N more 80 s training sequences per site (seeds 200..,
 never a benchmark seed) into ``--extra-dir``, trains on them plus the benchmark's training split
@@ -32,12 +38,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
+STANDING_M = 0.03
+"""Pairs whose true distance is below this [m per k traces] count as standing (the cart stops)."""
 SHIPPED_RECIPE = {"pairs_per_epoch": 0, "speed_factor_min": 1.0, "speed_factor_max": 1.0, "ema_decay": 0.0,
                   "calibrate_scale": False, "epochs": 10, "patience": 4}
 
@@ -122,7 +131,32 @@ def _span_step_m(prepared, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray) -> np.n
     return (np.interp(mid + half, t_grid, arc) - np.interp(mid - half, t_grid, arc)) / steps
 
 
-def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
+@dataclass(frozen=True)
+class TestSequence:
+    """One test sequence, preprocessed and gated once (the gate does not depend on the odometry weights).
+
+    Arrays (P,) per pair: ``true`` and ``wheel`` unsigned distances [m], ``ok`` labelled, ``kept`` by the
+    shipped HVS gate, ``above`` the gate's score >= the stricter threshold, ``const`` constant-speed pairs,
+    ``snr`` reflector SNR (truth sidecar; NaN without one), ``v_local`` local wave speed [m/ns];
+    ``prev``/``curr`` (P, R, W) the windows.
+    """
+
+    name: str
+    site: str
+    prev: np.ndarray
+    curr: np.ndarray
+    true: np.ndarray
+    wheel: np.ndarray
+    ok: np.ndarray
+    kept: np.ndarray
+    above: np.ndarray
+    const: np.ndarray
+    snr: np.ndarray
+    v_local: np.ndarray
+    v_mean: float
+
+
+def load_test_split(data_dir: Path, threshold: float) -> list[TestSequence]:
     from gpr_eval.pipeline import ModelPaths, prepare_sequence
     from gpr_preproc.config import PreprocConfig
     from gpr_saliency.labels import reflector_snr
@@ -130,61 +164,120 @@ def evaluate(weights: Path | None, data_dir: Path, threshold: float) -> None:
     from gpr_sim.sequence import sequence_name
     from gpr_sim.truth import load_truth, truth_path
 
-    keys = ("sal", "all", "wheel", "se", "se_sal", "thr", "floor", "noise")
-    per_site: dict[str, dict[str, list]] = {s: {k: [] for k in keys} for s in SITES}
-    print(f"{'sequence':12s} {'bias kept':>9s} {'all':>6s} {'wheel':>6s} {'true/pair':>9s} {'est/pair':>8s} "
-          f"{'top50 snr':>9s} {'top25':>6s} {'top10':>6s} {f'gate>={threshold:g}':>9s} "
-          f"{'const-speed n, RMSE, bias':>26s} {'floor':>6s} {'noise':>6s}  [%, m, cm]")
+    out = []
     for entry in load_benchmark().select(split="test"):
         folder = data_dir / sequence_name(entry.config())
         if not folder.is_dir():
             sys.exit(f"{folder}: missing (gpr-loc simulate --benchmark test --out {data_dir})")
-        prepared = prepare_sequence(folder, paths=ModelPaths(odom=weights), variants=("hvs",))
+        prepared = prepare_sequence(folder, paths=ModelPaths(), variants=("hvs",))
         t = prepared.pairs
-        ok = t.valid & np.isfinite(t.dist_m)
-        true, est, wheel = np.abs(t.true_m), t.dist_m, np.abs(t.wheel_m)
-        kept = ok & t.salient["hvs"]
-        tops, floor = [], float("nan")
+        ok = t.valid & np.isfinite(t.true_m)
+        true = np.abs(t.true_m)
+        n = true.size
+        snr, v_local, v_mean = np.full(n, np.nan), np.full(n, np.nan), float("nan")
         if truth_path(folder).is_file():
             tr = load_truth(folder)
             v_local = np.interp((t.t_prev_ns + t.t_curr_ns) / 2.0, tr.trace_t_ns, tr.trace_wave_speed_mpns)
-            floor = _bias_pct(true[kept] * tr.wave_speed_mean_mpns / v_local[kept], true[kept])
+            v_mean = float(tr.wave_speed_mean_mpns)
             snr = reflector_snr(tr.trace_t_ns, tr.trace_reflector_energy, t.t_prev_ns, t.t_curr_ns,
                                 noise_sigma_counts=float(tr.noise_sigma_counts), samples_per_trace=201,
                                 window_traces=PreprocConfig().window_traces)
+        out.append(TestSequence(
+            name=f"{entry.site}_{entry.seed}", site=entry.site,
+            prev=np.stack([b.prev for b in prepared.bscan]), curr=np.stack([b.curr for b in prepared.bscan]),
+            true=true, wheel=np.abs(t.wheel_m), ok=ok, kept=ok & t.salient["hvs"],
+            above=ok & (t.scores["hvs"] >= threshold),
+            const=ok & (np.abs(true - _span_step_m(prepared, t.t_prev_ns, t.t_curr_ns)) < 0.01),
+            snr=snr, v_local=v_local, v_mean=v_mean))
+    return out
+
+
+def estimates(weights: Path | None, split: list[TestSequence]) -> dict[str, np.ndarray]:
+    """GPR-OdomNet's distances (P,) per test sequence, with the sequence's site scale."""
+    from gpr_odom.inference import OdomEstimator
+
+    return {seq.name: OdomEstimator.from_file(weights, site=seq.site, num_threads=1)
+            .estimate_batch(seq.prev, seq.curr)[0] for seq in split}
+
+
+def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], threshold: float) -> dict[str, list]:
+    """Print the per-sequence and per-site tables of one model; returns its per-site kept-pair biases [%]."""
+    keys = ("sal", "all", "wheel", "se", "se_sal", "thr", "floor", "noise", "standing")
+    per_site: dict[str, dict[str, list]] = {s: {k: [] for k in keys} for s in SITES}
+    print(f"{'sequence':12s} {'bias kept':>9s} {'all':>6s} {'wheel':>6s} {'true/pair':>9s} {'est/pair':>8s} "
+          f"{'top50 snr':>9s} {'top25':>6s} {'top10':>6s} {f'gate>={threshold:g}':>9s} "
+          f"{'const-speed n, RMSE, bias':>26s} {'floor':>6s} {'noise':>6s} {'standing':>8s}  [%, m, cm]")
+    for seq in split:
+        est, true, ok, kept, const = est_by_seq[seq.name], seq.true, seq.ok, seq.kept, seq.const
+        tops, floor = [], float("nan")
+        if np.isfinite(seq.v_mean):
+            floor = _bias_pct(true[kept] * seq.v_mean / seq.v_local[kept], true[kept])
             for q in (0.5, 0.75, 0.9):
-                top = ok & np.isfinite(snr) & (snr >= np.nanquantile(snr[ok], q))
+                top = ok & np.isfinite(seq.snr) & (seq.snr >= np.nanquantile(seq.snr[ok], q))
                 tops.append(_bias_pct(est[top], true[top]))
-        above = ok & (t.scores["hvs"] >= threshold)
-        const = ok & (np.abs(true - _span_step_m(prepared, t.t_prev_ns, t.t_curr_ns)) < 0.01)
         const_rmse_cm = 100 * np.sqrt(np.mean((est[const] - true[const]) ** 2)) if const.any() else float("nan")
-        row = per_site[entry.site]
-        row["thr"].append(_bias_pct(est[above], true[above]))
+        standing = kept & (true < STANDING_M)
+        row = per_site[seq.site]
+        row["thr"].append(_bias_pct(est[seq.above], true[seq.above]))
         row["floor"].append(floor)
         row["noise"].append(_noise_bias_pct(est[kept], true[kept]))
         row["sal"].append(_bias_pct(est[kept], true[kept]))
         row["all"].append(_bias_pct(est[ok], true[ok]))
-        row["wheel"].append(_bias_pct(wheel[kept], true[kept]))
+        row["wheel"].append(_bias_pct(seq.wheel[kept], true[kept]))
+        row["standing"].append(100.0 * (est[standing] - true[standing]).sum() / true[kept].sum())
         row["se"] += list((est[ok] - true[ok]) ** 2)
         row["se_sal"] += list((est[kept] - true[kept]) ** 2)
-        print(f"{entry.site + '_' + str(entry.seed):12s} {row['sal'][-1]:+9.1f} {row['all'][-1]:+6.1f} "
+        print(f"{seq.name:12s} {row['sal'][-1]:+9.1f} {row['all'][-1]:+6.1f} "
               f"{row['wheel'][-1]:+6.1f} {true[ok].mean():9.3f} {est[ok].mean():8.3f} "
               + " ".join(f"{x:+6.1f}" for x in tops)
               + f" {row['thr'][-1]:+9.1f} {int(const.sum()):12d} {const_rmse_cm:6.2f} "
-              f"{_bias_pct(est[const], true[const]):+6.1f} {floor:+6.2f} {row['noise'][-1]:6.2f}")
+              f"{_bias_pct(est[const], true[const]):+6.1f} {floor:+6.2f} {row['noise'][-1]:6.2f} "
+              f"{row['standing'][-1]:+8.1f}")
     print(f"\n{'site':8s} mean |bias| kept / all / wheel / gate>={threshold:g} / floor / noise [%]   "
-          "RMSE all / kept [cm]   mean signed bias kept [%]")
+          "RMSE all / kept [cm]   mean signed bias kept / from standing pairs [%]")
     for site, row in per_site.items():
         print(f"{site:8s} {np.mean(np.abs(row['sal'])):6.2f} {np.mean(np.abs(row['all'])):6.2f} "
               f"{np.mean(np.abs(row['wheel'])):6.2f} {np.nanmean(np.abs(row['thr'])):6.2f} "
               f"{np.nanmean(np.abs(row['floor'])):6.2f} {np.nanmean(row['noise']):6.2f}        "
               f"{100 * np.sqrt(np.mean(row['se'])):6.2f} "
-              f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}   {np.mean(row['sal']):+6.2f}")
+              f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}   {np.mean(row['sal']):+6.2f} "
+              f"{np.mean(row['standing']):+6.2f}")
+    return {site: row["sal"] for site, row in per_site.items()}
+
+
+def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]]) -> None:
+    """Several models side by side: mean |bias| on kept pairs per site, as estimated and with the standing
+    pairs read exactly; how alike their per-sequence biases are (mean pairwise correlation); and the bias
+    of their average estimate."""
+    def biases(est_by_seq: dict[str, np.ndarray], *, standing_exact: bool = False) -> np.ndarray:
+        out = []
+        for q in split:
+            est = np.where(q.true < STANDING_M, q.true, est_by_seq[q.name]) if standing_exact else est_by_seq[q.name]
+            out.append(_bias_pct(est[q.kept], q.true[q.kept]))
+        return np.array(out)
+
+    sites = np.array([q.site for q in split])
+    models = {**models, "ensemble mean": {q.name: np.mean([m[q.name] for m in models.values()], axis=0)
+                                          for q in split}}
+    rows = {name: (biases(est), biases(est, standing_exact=True)) for name, est in models.items()}
+    wheel = np.array([_bias_pct(q.wheel[q.kept], q.true[q.kept]) for q in split])
+    rows["wheel encoder"] = (wheel, wheel)
+    print(f"\n{'model':24s} " + " ".join(f"{s:>8s}" for s in SITES) + " | the same, standing pairs read exactly"
+          "   mean |bias| on kept pairs [%]")
+    for name, (b, b_exact) in rows.items():
+        print(f"{name[-24:]:24s} " + " ".join(f"{np.mean(np.abs(b[sites == s])):8.2f}" for s in SITES) + " | "
+              + " ".join(f"{np.mean(np.abs(b_exact[sites == s])):8.2f}" for s in SITES))
+    models.pop("ensemble mean")
+    per_model = np.array([rows[n][0] for n in models])
+    corr = np.corrcoef(per_model)[np.triu_indices(len(models), 1)]
+    print(f"mean pairwise correlation of the {len(split)} per-sequence biases between the {len(models)} models: "
+          f"{np.mean(corr):.2f}")
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python bench/bench_odom_bias.py", description=__doc__.split("\n\n")[0])
-    p.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped ones)")
+    p.add_argument("--weights", type=Path, nargs="+", default=[None], metavar="FILE",
+                   help="GPR-OdomNet weights (default: the shipped ones); several are also compared")
     p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), help="benchmark sequences")
     p.add_argument("--train-extra", type=int, default=0, help="train first, with N extra sequences per site")
     p.add_argument("--extra-dir", type=Path, default=Path("data/extra"), help="where the extra sequences go")
@@ -195,8 +288,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time-budget", type=float, default=330.0, help="training wall-time budget [s]")
     p.add_argument("--out", type=Path, default=Path("/tmp/odom_bias_study.pt"), help="weights to write")
     args = p.parse_args(argv)
-    weights = train_with_extra(args) if args.train_extra > 0 else args.weights
-    evaluate(weights, args.data_dir, args.threshold)
+    weights = [train_with_extra(args)] if args.train_extra > 0 else args.weights
+    split = load_test_split(args.data_dir, args.threshold)
+    models = {}
+    for w in weights:
+        print(f"\n== {w or 'shipped GPR-OdomNet'}")
+        models[str(w or "shipped")] = estimates(w, split)
+        evaluate(split, models[str(w or "shipped")], args.threshold)
+    if len(models) > 1:
+        compare(split, models)
     return 0
 
 
