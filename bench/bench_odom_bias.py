@@ -20,11 +20,13 @@ gives, once each sequence's own bias is taken out (block sums of 16 consecutive 
 the errors of overlapping windows count together; sqrt(2 / pi) times the standard deviation);
 and the share of the kept pairs' bias that comes from standing pairs (true distance below 3 cm per
 k traces: a standing cart shows the same flat picture as a moving one over featureless ground).
-Then per site the mean |bias| and RMSE. The test split is preprocessed and gated once; with several
-``--weights`` each gets these tables, and then one table compares them: mean |bias| per site as
-estimated and with the standing pairs read exactly, the mean of their estimates (an ensemble), and
-the mean pairwise correlation of their per-sequence biases (near 1: the error belongs to the
-sequences' ground, not to one training run).
+Then per site the mean |bias| and RMSE, and how many kept moving windows are, by energy, mostly noise
+once their mean trace is removed (`roughness`; the network scales every window to unit RMS).
+
+The test split is preprocessed and gated once; with several ``--weights`` each gets these tables,
+and then one table compares them: mean |bias| per site as estimated and with the standing pairs read
+exactly, the mean of their estimates (an ensemble), and the mean pairwise correlation of their
+per-sequence biases (near 1: the error belongs to the sequences' ground, not to one training run).
 
 With ``--train-extra N`` it first generates N more 80 s training sequences per site (seeds 200..,
 never a benchmark seed) into ``--extra-dir``, trains on them plus the benchmark's training split
@@ -45,6 +47,8 @@ import numpy as np
 import yaml
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
+NOISE_ROUGHNESS = 2.0 * (1.0 - np.exp(-0.25))
+"""`roughness` of white noise after a Gaussian of sigma 1 trace: 2 (1 - lag-1 autocorrelation exp(-1/4))."""
 STANDING_M = 0.03
 """Pairs whose true distance is below this [m per k traces] count as standing (the cart stops)."""
 SHIPPED_RECIPE = {"pairs_per_epoch": 0, "speed_factor_min": 1.0, "speed_factor_max": 1.0, "ema_decay": 0.0,
@@ -137,8 +141,9 @@ class TestSequence:
 
     Arrays (P,) per pair: ``true`` and ``wheel`` unsigned distances [m], ``ok`` labelled, ``kept`` by the
     shipped HVS gate, ``above`` the gate's score >= the stricter threshold, ``const`` constant-speed pairs,
-    ``snr`` reflector SNR (truth sidecar; NaN without one), ``v_local`` local wave speed [m/ns];
-    ``prev``/``curr`` (P, R, W) the windows.
+    ``snr`` reflector SNR (truth sidecar; NaN without one), ``v_local`` local wave speed [m/ns],
+    ``rough`` the along-track roughness of the current window (`roughness`); ``prev``/``curr``
+    (P, R, W) the windows.
     """
 
     name: str
@@ -154,6 +159,16 @@ class TestSequence:
     snr: np.ndarray
     v_local: np.ndarray
     v_mean: float
+    rough: np.ndarray
+
+
+def roughness(windows: np.ndarray) -> np.ndarray:
+    """Along-track roughness (P,) of windows (P, R, W): the mean square of the differences between
+    neighbouring traces over the mean square, once each window's mean trace is removed. Noise alone
+    (white, then the chain's 1-trace Gaussian) gives `NOISE_ROUGHNESS`, what a standing cart shows;
+    echoes that change smoothly from trace to trace (hyperbolas at walking speed) give less."""
+    r = windows.astype(np.float32) - windows.mean(axis=-1, keepdims=True, dtype=np.float32)
+    return (np.diff(r, axis=-1) ** 2).mean(axis=(1, 2)) / np.maximum((r**2).mean(axis=(1, 2)), 1e-12)
 
 
 def load_test_split(data_dir: Path, threshold: float) -> list[TestSequence]:
@@ -188,7 +203,7 @@ def load_test_split(data_dir: Path, threshold: float) -> list[TestSequence]:
             true=true, wheel=np.abs(t.wheel_m), ok=ok, kept=ok & t.salient["hvs"],
             above=ok & (t.scores["hvs"] >= threshold),
             const=ok & (np.abs(true - _span_step_m(prepared, t.t_prev_ns, t.t_curr_ns)) < 0.01),
-            snr=snr, v_local=v_local, v_mean=v_mean))
+            snr=snr, v_local=v_local, v_mean=v_mean, rough=roughness(np.stack([b.curr for b in prepared.bscan]))))
     return out
 
 
@@ -242,6 +257,15 @@ def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], thres
               f"{100 * np.sqrt(np.mean(row['se'])):6.2f} "
               f"{100 * np.sqrt(np.mean(row['se_sal'])):6.2f}   {np.mean(row['sal']):+6.2f} "
               f"{np.mean(row['standing']):+6.2f}")
+    print(f"\n{'site':8s} along-track roughness of kept windows, median standing / moving (noise alone "
+          f"{NOISE_ROUGHNESS:.2f}); moving ones at least 0.9 x that: most of their energy once the mean trace is "
+          "removed is noise [%]")
+    for site in SITES:
+        mine = [q for q in split if q.site == site]
+        standing = np.concatenate([q.rough[q.kept & (q.true < STANDING_M)] for q in mine])
+        moving = np.concatenate([q.rough[q.kept & (q.true >= STANDING_M)] for q in mine])
+        print(f"{site:8s} {np.median(standing):6.2f} {np.median(moving):6.2f} "
+              f"{100 * np.mean(moving >= 0.9 * NOISE_ROUGHNESS):6.1f}")
     return {site: row["sal"] for site, row in per_site.items()}
 
 
