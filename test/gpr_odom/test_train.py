@@ -64,6 +64,17 @@ def test_stream_pairs_come_from_training_sequences_before_their_tails_with_label
     assert factor.min() >= 0.5 - 1e-2 and factor.max() <= 2.0 + 1e-2 and factor.std() > 0.2
 
 
+def test_stream_pairs_sample_every_sequence_alike_not_the_first_ones_in_the_set(make_run):
+    runs = [pairs_from_sequence(make_run(duration_s=16.0, speed_mps=0.5, seed=i, site=site)[0])
+            for i, site in enumerate(("gates_g", "nsh_b", "nsh_h"), start=1)]
+    ts = assemble(runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8)
+    length = ts.spans[:, 3] - ts.spans[:, 2]
+    _, _, _, site = sample_pairs(ts, 120, np.random.default_rng(0), window_traces=64, step_traces=8)
+    counts = np.bincount(site, minlength=3)
+    expected = 120 * length / length.sum()  # one span per sequence, spans drawn by length
+    assert np.all(np.abs(counts - expected) < 3 * np.sqrt(expected)), (counts, expected)
+
+
 def test_the_validation_sequences_are_the_last_of_each_site_and_never_all_of_one():
     names = ["a1", "b1", "a2", "a3", "b2", "c1"]
     sites = ["a", "b", "a", "a", "b", "c"]

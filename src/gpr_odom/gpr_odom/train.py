@@ -190,6 +190,8 @@ def sample_pairs(
 
     Returns prev (n, R, W) and curr (n, R, W) float32 unit-RMS windows, the unsigned target (n,)
     float32 [m] and the site index (n,) int64. Pairs the total station does not cover are redrawn.
+    The candidates are cut sequence by sequence but kept in the order they were drawn, so a batch
+    samples every sequence alike, not the first ones in the set's order.
     """
     if ts.spans.shape[0] == 0:
         raise DatasetError("no trace streams to cut training pairs from (pairs_per_epoch needs them)")
@@ -202,9 +204,10 @@ def sample_pairs(
         tries += 1
         if tries > 50:
             raise DatasetError(f"could cut only {got} of {n} labelled training pairs from the streams")
-        m = 2 * (n - got) + 8
+        m = (n - got) + (n - got) // 4 + 8
         span = ts.spans[rng.choice(ts.spans.shape[0], size=m, p=length / length.sum())]
         a = np.exp(rng.uniform(lo_f, hi_f, m))
+        drawn, parts = [], []
         for seq in np.unique(span[:, 0]):
             sel = np.flatnonzero(span[:, 0] == seq)
             st = ts.streams[int(seq)]
@@ -219,14 +222,14 @@ def sample_pairs(
             start = first + rng.random(sel.size) * (last - first)
             p, c, t0, t1 = st.cut(span[sel, 1], start, a[sel], window_traces=w, step_traces=k, rng=rng)
             dist, valid = st.distance_m(t0, t1)
-            take = np.flatnonzero(valid)[: n - got]
-            prev.append(p[take])
-            curr.append(c[take])
-            target.append(dist[take])
-            site.append(span[sel[take], 4])
-            got += take.size
-            if got >= n:
-                break
+            drawn.append(sel[valid])
+            parts.append((p[valid], c[valid], dist[valid], span[sel[valid], 4]))
+        if not drawn:
+            continue
+        take = np.argsort(np.concatenate(drawn), kind="stable")[: n - got]
+        for out, part in zip((prev, curr, target, site), zip(*parts, strict=True), strict=True):
+            out.append(np.concatenate(part)[take])
+        got += take.size
     return (normalise_window(np.concatenate(prev)), normalise_window(np.concatenate(curr)),
             np.concatenate(target).astype(np.float32), np.concatenate(site).astype(np.int64))
 
