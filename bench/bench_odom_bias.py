@@ -161,6 +161,11 @@ class TestSequence:
     v_mean: float
     rough: np.ndarray
 
+    @property
+    def standing(self) -> np.ndarray:
+        """(P,) pairs whose true distance is below `STANDING_M`: the cart stands."""
+        return self.true < STANDING_M
+
 
 def roughness(windows: np.ndarray) -> np.ndarray:
     """Along-track roughness (P,) of windows (P, R, W): the mean square of the differences between
@@ -197,13 +202,14 @@ def load_test_split(data_dir: Path, threshold: float) -> list[TestSequence]:
             snr = reflector_snr(tr.trace_t_ns, tr.trace_reflector_energy, t.t_prev_ns, t.t_curr_ns,
                                 noise_sigma_counts=float(tr.noise_sigma_counts), samples_per_trace=201,
                                 window_traces=PreprocConfig().window_traces)
+        curr = np.stack([b.curr for b in prepared.bscan])
         out.append(TestSequence(
             name=f"{entry.site}_{entry.seed}", site=entry.site,
-            prev=np.stack([b.prev for b in prepared.bscan]), curr=np.stack([b.curr for b in prepared.bscan]),
+            prev=np.stack([b.prev for b in prepared.bscan]), curr=curr,
             true=true, wheel=np.abs(t.wheel_m), ok=ok, kept=ok & t.salient["hvs"],
             above=ok & (t.scores["hvs"] >= threshold),
             const=ok & (np.abs(true - _span_step_m(prepared, t.t_prev_ns, t.t_curr_ns)) < 0.01),
-            snr=snr, v_local=v_local, v_mean=v_mean, rough=roughness(np.stack([b.curr for b in prepared.bscan]))))
+            snr=snr, v_local=v_local, v_mean=v_mean, rough=roughness(curr)))
     return out
 
 
@@ -215,8 +221,8 @@ def estimates(weights: Path | None, split: list[TestSequence]) -> dict[str, np.n
             .estimate_batch(seq.prev, seq.curr)[0] for seq in split}
 
 
-def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], threshold: float) -> dict[str, list]:
-    """Print the per-sequence and per-site tables of one model; returns its per-site kept-pair biases [%]."""
+def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], threshold: float) -> None:
+    """Print the per-sequence and per-site tables of one model."""
     keys = ("sal", "all", "wheel", "se", "se_sal", "thr", "floor", "noise", "standing")
     per_site: dict[str, dict[str, list]] = {s: {k: [] for k in keys} for s in SITES}
     print(f"{'sequence':12s} {'bias kept':>9s} {'all':>6s} {'wheel':>6s} {'true/pair':>9s} {'est/pair':>8s} "
@@ -231,7 +237,7 @@ def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], thres
                 top = ok & np.isfinite(seq.snr) & (seq.snr >= np.nanquantile(seq.snr[ok], q))
                 tops.append(_bias_pct(est[top], true[top]))
         const_rmse_cm = 100 * np.sqrt(np.mean((est[const] - true[const]) ** 2)) if const.any() else float("nan")
-        standing = kept & (true < STANDING_M)
+        standing = kept & seq.standing
         row = per_site[seq.site]
         row["thr"].append(_bias_pct(est[seq.above], true[seq.above]))
         row["floor"].append(floor)
@@ -262,11 +268,10 @@ def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], thres
           "removed is noise [%]")
     for site in SITES:
         mine = [q for q in split if q.site == site]
-        standing = np.concatenate([q.rough[q.kept & (q.true < STANDING_M)] for q in mine])
-        moving = np.concatenate([q.rough[q.kept & (q.true >= STANDING_M)] for q in mine])
+        standing = np.concatenate([q.rough[q.kept & q.standing] for q in mine])
+        moving = np.concatenate([q.rough[q.kept & ~q.standing] for q in mine])
         print(f"{site:8s} {np.median(standing):6.2f} {np.median(moving):6.2f} "
               f"{100 * np.mean(moving >= 0.9 * NOISE_ROUGHNESS):6.1f}")
-    return {site: row["sal"] for site, row in per_site.items()}
 
 
 def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]]) -> None:
@@ -276,14 +281,14 @@ def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]])
     def biases(est_by_seq: dict[str, np.ndarray], *, standing_exact: bool = False) -> np.ndarray:
         out = []
         for q in split:
-            est = np.where(q.true < STANDING_M, q.true, est_by_seq[q.name]) if standing_exact else est_by_seq[q.name]
+            est = np.where(q.standing, q.true, est_by_seq[q.name]) if standing_exact else est_by_seq[q.name]
             out.append(_bias_pct(est[q.kept], q.true[q.kept]))
         return np.array(out)
 
     sites = np.array([q.site for q in split])
-    models = {**models, "ensemble mean": {q.name: np.mean([m[q.name] for m in models.values()], axis=0)
-                                          for q in split}}
-    rows = {name: (biases(est), biases(est, standing_exact=True)) for name, est in models.items()}
+    ensemble = {q.name: np.mean([m[q.name] for m in models.values()], axis=0) for q in split}
+    rows = {name: (biases(est), biases(est, standing_exact=True))
+            for name, est in {**models, "ensemble mean": ensemble}.items()}
     wheel = np.array([_bias_pct(q.wheel[q.kept], q.true[q.kept]) for q in split])
     rows["wheel encoder"] = (wheel, wheel)
     print(f"\n{'model':24s} " + " ".join(f"{s:>8s}" for s in SITES) + " | the same, standing pairs read exactly"
@@ -291,7 +296,6 @@ def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]])
     for name, (b, b_exact) in rows.items():
         print(f"{name[-24:]:24s} " + " ".join(f"{np.mean(np.abs(b[sites == s])):8.2f}" for s in SITES) + " | "
               + " ".join(f"{np.mean(np.abs(b_exact[sites == s])):8.2f}" for s in SITES))
-    models.pop("ensemble mean")
     per_model = np.array([rows[n][0] for n in models])
     corr = np.corrcoef(per_model)[np.triu_indices(len(models), 1)]
     print(f"mean pairwise correlation of the {len(split)} per-sequence biases between the {len(models)} models: "
