@@ -142,3 +142,24 @@ def test_flat_echoes_added_to_both_windows_do_not_change_the_output(small_cfg):
         base = model(prev, curr)
         moved = model(prev + flat, curr + flat)
     torch.testing.assert_close(moved, base, rtol=1e-4, atol=1e-5)
+
+
+def test_each_sites_row_weights_scale_the_input_rows_of_its_own_pairs_only(small_cfg):
+    model = GprOdomNet(small_cfg).eval()
+    half = small_cfg.rows // 2
+    with torch.no_grad():
+        model.row_weight[0, half:] = 0.0  # site 0 ignores its deep rows; site 1 keeps them
+    prev, curr = windows(small_cfg, 2)
+    deep = torch.zeros_like(prev)
+    deep[:, half:] = 5.0 * torch.randn(2, small_cfg.rows - half, small_cfg.window_traces)
+    site = torch.tensor([0, 1])
+    with torch.no_grad():
+        before = model(prev, curr, site)
+        after = model(prev + deep, curr - deep, site)
+    torch.testing.assert_close(after[0], before[0])
+    assert not torch.isclose(after[1], before[1])
+
+
+def test_without_row_whitening_the_model_has_no_row_weights(small_cfg):
+    model = GprOdomNet(type(small_cfg).from_mapping({**small_cfg.to_mapping(), "whiten_rows": False}))
+    assert not hasattr(model, "row_weight") and "row_weight" not in model.state_dict()

@@ -12,7 +12,16 @@ import pytest
 from gpr_odom.config import SITES, TrainConfig
 from gpr_odom.dataset import pairs_from_sequence
 from gpr_odom.errors import DatasetError
-from gpr_odom.train import assemble, sample_pairs, superpose_mirror, train_odomnet, validation_sequences
+from gpr_odom.train import (
+    ROW_NOISE_FLOOR,
+    assemble,
+    row_noise,
+    row_weights,
+    sample_pairs,
+    superpose_mirror,
+    train_odomnet,
+    validation_sequences,
+)
 
 
 @pytest.fixture
@@ -150,3 +159,27 @@ def test_superposition_gives_the_windows_of_the_block_plus_its_mirror_image_with
     # window centres (w - 1) / 2 and k + (w - 1) / 2 mirror onto each other: the same interval, the same label
     centres = np.array([(w - 1) / 2, k + (w - 1) / 2])
     np.testing.assert_array_equal(np.sort((k + w - 1) - centres), centres)
+
+
+def test_row_noise_finds_each_rows_white_noise_level_under_an_echo_that_changes_smoothly_along_the_track():
+    rng = np.random.default_rng(0)
+    sigma = np.linspace(0.5, 20.0, 12)
+    t = np.arange(4000)[:, None]
+    echo = 50.0 * np.sin(2 * np.pi * t / 400.0) * np.ones((1, 12))  # slow along the track: no second difference
+    traces = (echo + rng.normal(0.0, 1.0, (4000, 12)) * sigma).astype(np.float16)
+    np.testing.assert_allclose(row_noise(traces), sigma, rtol=0.05)
+
+
+def test_row_weights_are_each_sites_inverse_noise_profile_with_mean_one_and_at_most_five_times_a_typical_row(
+        two_runs):
+    ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8)
+    train = np.flatnonzero(~ts.is_val)
+    w = row_weights(ts, train, ts.windows.shape[1])
+    assert w.shape == (len(SITES) + 1, ts.windows.shape[1]) and w.dtype == np.float32
+    np.testing.assert_allclose(w.mean(axis=1), 1.0, rtol=1e-5)
+    for s in range(len(SITES) + 1):
+        assert w[s].max() <= np.median(w[s]) / ROW_NOISE_FLOOR * 1.001
+    for s, stream in ((SITES.index("nsh_h"), ts.streams[0]), (SITES.index("gates_g"), ts.streams[1])):
+        noise = np.maximum(row_noise(stream.traces) / np.median(row_noise(stream.traces)), ROW_NOISE_FLOOR)
+        np.testing.assert_allclose(w[s] * noise, np.mean(1.0 / noise) ** -1, rtol=1e-4)
+    assert np.all(w[SITES.index("nsh_b")] == 1.0)  # no nsh_b sequence: that site keeps flat weights

@@ -65,6 +65,11 @@ class ModelConfig(Config):
     rows: int = param(201, "depth rows R of an input window", unit="rows", lo=8, hi=4096)
     window_traces: int = param(64, "traces W of an input window", unit="traces", lo=8, hi=1024)
     depth_pool: int = param(4, "average pooling of the rows before the extractor", unit="rows", lo=1, hi=8)
+    whiten_rows: bool = param(
+        True, "weight each input row by 1 / its site's noise level at that depth (measured on the training "
+        "traces): the SEC gain lifts the noise many times over with depth, and unweighted that noise fills the "
+        "unit-RMS window and buries the shallow diffractions that carry the speed",
+    )
     remove_mean_trace: bool = param(
         True, "subtract each window's mean trace before the unit-RMS scaling: flat echoes (airwave, ground wave, "
         "planar interfaces; ~98 % of a window's energy) carry no speed, the diffractions that do are left",

@@ -6,6 +6,12 @@ trace relative to the size of the subsurface features (diffraction hyperbolas, w
 traces is their width in metres over the distance per trace). The network compares the two
 windows' feature maps (dissimilarity path) and their high-level features (similarity path).
 
+The preprocessing's SEC gain lifts the noise many times over with depth (nsh_b's preset by ~190x from
+row 10 to row 80), down where the echoes have died out;
+scaled to unit RMS as it is, a window would be mostly amplified noise. Each row is therefore weighted
+by 1 / its noise level first (per site, measured on the training traces), so that the noise is equal
+at every depth and the shallow diffractions, which carry the speed, dominate.
+
 A trace-indexed B-scan fixes the ratio of speed to wave speed only, so each site gets a learned
 scale (its wave speed as the training data saw it) and an extra "unknown site" scale is
 trained by showing pairs without their site. A B-scan pair shows no direction either (backward
@@ -127,8 +133,10 @@ class GprOdomNet(nn.Module):
 
     Shape:
         prev, curr: ``(B, R, W)`` float32 windows, rows depth, columns traces (oldest first),
-        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (each window loses its
-        mean trace if ``cfg.remove_mean_trace`` and is normalised to unit RMS on entry: `prepare`).
+        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (with ``cfg.whiten_rows`` each
+        row is first multiplied by its site's ``row_weight`` (sites + 1, R), 1 / the noise level at that
+        depth as the training traces showed it; then each window loses its mean trace if
+        ``cfg.remove_mean_trace`` and is normalised to unit RMS: `prepare`).
         site: ``(B,)`` int64 in ``[0, len(cfg.sites)]``; ``len(cfg.sites)`` (or ``None``) is the
         unknown site.
         output: ``(B,)`` float32 distance in metres (unsigned; may dip below 0 for a standing cart).
@@ -154,6 +162,9 @@ class GprOdomNet(nn.Module):
             nn.Linear(self.cfg.fc_hidden, 1),
         )
         self.site_log_scale = nn.Parameter(torch.zeros(len(self.cfg.sites) + 1))
+        if self.cfg.whiten_rows:
+            # (sites + 1, R) weight per site and input row: 1 / the noise level there (set from training data)
+            self.register_buffer("row_weight", torch.ones(len(self.cfg.sites) + 1, self.cfg.rows))
         # Label statistics (set from the training labels): the head regresses standardised distance.
         self.register_buffer("label_mean_m", torch.tensor(0.2))
         self.register_buffer("label_std_m", torch.tensor(0.1))
@@ -203,14 +214,17 @@ class GprOdomNet(nn.Module):
     ) -> torch.Tensor:
         self.check_input(prev, curr, site)
         b = prev.shape[0]
+        if site is None:
+            site = torch.full((b,), self.unknown_site, dtype=torch.long, device=prev.device)
+        if self.cfg.whiten_rows:
+            w = self.row_weight[site][:, :, None]
+            prev, curr = prev * w, curr * w
         f = self.features(torch.cat([prev, curr], dim=0))
         f1, f2 = f[:b], f[b:]
         d = self.attention((f1 - f2).abs())
         dissimilar = self.depth_bins(d.mean(dim=3)).flatten(1)  # (B, C * bins)
         similar = nn.functional.cosine_similarity(f1.flatten(2), f2.flatten(2), dim=2, eps=1e-6)  # (B, C)
         y = self.head(torch.cat([dissimilar, similar], dim=1))[:, 0]
-        if site is None:
-            site = torch.full((b,), self.unknown_site, dtype=torch.long, device=prev.device)
         scale = torch.exp(self.site_log_scale[site])
         return (self.label_mean_m + self.label_std_m * y) * scale
 

@@ -349,6 +349,43 @@ def _calibrate_scale(
     return pred, blind
 
 
+ROW_NOISE_FLOOR = 0.2
+"""Rows quieter than this fraction of the median row (above the airwave, where zero-time correction leaves
+little) are weighted as if this noisy: no row gets more than 5 times the weight of a typical one."""
+
+
+def row_noise(traces: np.ndarray) -> np.ndarray:
+    """Robust white-noise level (R,) per row of a trace stream (T, R), from second differences along the track."""
+    x = traces.astype(np.float32)
+    d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    return 1.4826 * np.median(np.abs(d2), axis=0) / np.sqrt(6.0)
+
+
+def row_weights(ts: TrainingSet, train_idx: np.ndarray, rows: int) -> np.ndarray:
+    """(sites + 1, R) float32: per site 1 / its median noise profile over the training sequences (each profile
+    scaled to median 1 first and floored at `ROW_NOISE_FLOOR`), the last row for the unknown site from all of them;
+    every row scaled to mean 1."""
+    seqs = np.unique(ts.sequence[train_idx])
+    profiles, owner = [], []
+    for q in seqs:
+        stream = ts.streams[q] if q < len(ts.streams) else None
+        if stream is not None:
+            prof = row_noise(stream.traces)
+        else:
+            w = ts.windows[np.unique(ts.curr_idx[train_idx][ts.sequence[train_idx] == q])].astype(np.float32)
+            prof = row_noise(np.concatenate(list(w.transpose(0, 2, 1)), axis=0))
+        prof = prof / max(float(np.median(prof)), 1e-12)
+        profiles.append(prof)
+        owner.append(int(ts.site[train_idx][ts.sequence[train_idx] == q][0]))
+    profiles, owner = np.array(profiles), np.array(owner)
+    out = np.ones((len(ts.sites) + 1, rows), dtype=np.float64)
+    for s in range(len(ts.sites) + 1):
+        sel = profiles[owner == s] if s < len(ts.sites) else profiles
+        if len(sel):
+            out[s] = 1.0 / np.maximum(np.median(sel, axis=0), ROW_NOISE_FLOOR)
+    return (out / out.mean(axis=1, keepdims=True)).astype(np.float32)
+
+
 def _cosine(done: float) -> float:
     """Learning-rate factor at training progress ``done`` in [0, 1]: cosine from 1 down to 0.05."""
     return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(max(done, 0.0), 1.0)))
@@ -379,6 +416,8 @@ def train_odomnet(
     train_idx = np.flatnonzero(~ts.is_val)
     val_idx = np.flatnonzero(ts.is_val)
     model.set_label_stats(float(ts.target_m[train_idx].mean()), float(ts.target_m[train_idx].std()))
+    if mcfg.whiten_rows:
+        model.row_weight.copy_(torch.from_numpy(row_weights(ts, train_idx, mcfg.rows)))
     model.to(device)
     opt = torch.optim.AdamW(model.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
     kept = copy.deepcopy(model) if tcfg.ema_decay > 0 else model  # the model validated and kept
