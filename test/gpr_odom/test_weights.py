@@ -111,3 +111,14 @@ def test_a_bad_model_config_in_the_manifest_is_named(tmp_path, small_cfg, weight
     mpath.write_text(json.dumps(doc))
     message = one_line_error(path)
     assert message.startswith(f"{mpath}: bad model_config") and "dropout" in message
+
+
+def test_a_manifest_from_before_row_whitening_loads_a_model_without_row_weights(tmp_path, small_cfg, weights_writer):
+    plain = type(small_cfg).from_mapping({**small_cfg.to_mapping(), "whiten_rows": False})
+    path = weights_writer(tmp_path / "m.pt", plain)
+    mpath = manifest_path(path)
+    doc = json.loads(mpath.read_text())
+    del doc["model_config"]["whiten_rows"]
+    mpath.write_text(json.dumps(doc))
+    loaded = load_weights(path)
+    assert loaded.model.cfg.whiten_rows is False and "row_weight" not in loaded.model.state_dict()
