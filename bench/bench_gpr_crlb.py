@@ -1,10 +1,11 @@
 """Analysis: how well could any reader of the radar traces measure the cart's speed? (Cramer-Rao bound)
 
-Run (from the repository root): ``python bench/bench_gpr_crlb.py [--data-dir data/benchmark] [--window 64]``
+Run (from the repository root): ``python bench/bench_gpr_crlb.py [--window 64]``
 
-For every test sequence of the benchmark it rebuilds, from the generator, the noise-free reflector
-echoes (points, pipes, rebar; not the planar interfaces, which look the same at every speed) of
-consecutive disjoint windows of ``--window`` traces, and the Fisher information those carry about a
+For every test sequence of the benchmark it simulates the sequence again (deterministic per seed),
+renders the noise-free reflector echoes (points, pipes, rebar; not the planar interfaces, which look
+the same at every speed) of consecutive disjoint windows of ``--window`` traces, and computes the
+Fisher information those carry about a
 speed scale ``e``: the window's trace positions stretched by ``1 + e`` about its centre trace, as a
 faster cart would have laid them. Nuisance parameters: an along-track shift of the window and an
 amplitude scale. The noise is the site's white noise (``SiteModel.noise_counts``, raw counts). Then
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -41,26 +41,16 @@ MOVING_M = 0.05
 """Windows covering less than this are standing (no speed to read)."""
 
 
-def window_bounds(cfg, window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001 - SimConfig
-    """Per disjoint moving window of one simulated sequence: the bound sigma_e (N,), the distance it
-    covers d (N,) [m] and its mean v_mean / v_local (N,)."""
+def window_bounds(sim, window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001 - Simulation
+    """Per disjoint moving window of a simulated sequence: the bound sigma_e (N,), the distance it covers
+    d (N,) [m] and its mean v_mean / v_local (N,)."""
     from gpr_sim.radar import T_TX_NS, TracePath, reflection_traces
-    from gpr_sim.sensors import rel_seconds, sample_stamps_ns
-    from gpr_sim.sequence import _streams, start_time_ns
-    from gpr_sim.sites import WaveSpeedField, site_model
-    from gpr_sim.subsurface import Subsurface
-    from gpr_sim.trajectory import make_trajectory
 
-    model = site_model(cfg.site)
-    rng = _streams(cfg)  # the generator's own streams: the same trajectory and stamps as the sequence
-    start_ns = start_time_ns(cfg, rng[0])
-    traj = make_trajectory(rng[1], cfg)
-    gpr_ns = sample_stamps_ns(rng[2], start_ns=start_ns, duration_s=cfg.duration_s, rate_hz=cfg.gpr_rate_hz,
-                              jitter_s=cfg.gpr_jitter_s, drop_prob=cfg.gpr_drop_prob)
-    at = traj.sample(rel_seconds(gpr_ns, start_ns))
-    xy = at.p_world_m[:, :2]
-    v_local = WaveSpeedField(model)(xy[:, 0], xy[:, 1])
-    subsurface = Subsurface(model, cfg.seed)
+    truth, model = sim.truth, sim.subsurface.model
+    xy = truth.trace_p_world_m[:, :2]
+    v_local = truth.trace_wave_speed_mpns
+    q = truth.quat_xyzw
+    yaw = np.interp(truth.trace_t_ns, truth.t_ns, np.unwrap(2.0 * np.arctan2(q[:, 2], q[:, 3])))
 
     sig, dist, ratio = [], [], []
     for c0 in range(0, xy.shape[0] - window + 1, window):
@@ -74,18 +64,17 @@ def window_bounds(cfg, window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
         def echoes(stretch: float, shift_m: float, sl: slice = sl, p: np.ndarray = p,
                    centre: np.ndarray = centre, along: np.ndarray = along) -> np.ndarray:
-            q = centre + (1.0 + stretch) * (p - centre) + shift_m * along
-            path = TracePath(q, at.yaw_rad[sl], v_local[sl], np.full(window, T_TX_NS))
-            return reflection_traces(path, subsurface)[0].ravel()
+            moved = centre + (1.0 + stretch) * (p - centre) + shift_m * along
+            path = TracePath(moved, yaw[sl], v_local[sl], np.full(window, T_TX_NS))
+            return reflection_traces(path, sim.subsurface)[0].ravel()
 
         jac = np.stack([
             (echoes(STRETCH, 0.0) - echoes(-STRETCH, 0.0)) / (2 * STRETCH),
             (echoes(0.0, SHIFT_M) - echoes(0.0, -SHIFT_M)) / (2 * SHIFT_M),
             echoes(0.0, 0.0),
         ], axis=1) / model.noise_counts
-        fisher = jac.T @ jac
         try:
-            s = float(np.sqrt(np.linalg.inv(fisher)[0, 0]))
+            s = float(np.sqrt(np.linalg.inv(jac.T @ jac)[0, 0]))
         except np.linalg.LinAlgError:
             s = np.inf
         sig.append(s if np.isfinite(s) else np.inf)
@@ -94,43 +83,36 @@ def window_bounds(cfg, window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return np.array(sig), np.array(dist), np.array(ratio)
 
 
-def wheel_bias_pct(folder: Path) -> float:
+def wheel_bias_pct(sequence) -> float:  # noqa: ANN001 - bag_convert.tables.CmuGprSequence
     """The wheel encoder's scale bias [%] over a sequence: its travelled distance over the total station's."""
-    from bag_convert.csv_io import read_sequence
     from gpr_odom.config import LabelConfig
     from gpr_odom.dataset import label_intervals
 
-    seq = read_sequence(folder)
-    t = seq.gpr.t_ns[::8]
-    lab = label_intervals(seq, t[:-1], t[1:], LabelConfig())
+    t = sequence.gpr.t_ns[::8]
+    lab = label_intervals(sequence, t[:-1], t[1:], LabelConfig())
     ok = lab.valid & np.isfinite(lab.dist_m)
     return 100.0 * (np.abs(lab.wheel_m[ok]).sum() / np.abs(lab.dist_m[ok]).sum() - 1.0)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"),
-                        help="where the test split is (for the wheel encoder's bias); default data/benchmark")
     parser.add_argument("--window", type=int, default=64, help="traces per window (W); default 64")
     args = parser.parse_args()
 
     from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name
+    from gpr_sim.sequence import simulate
 
     print(f"{'sequence':12s} {'windows':>7s} {'median':>7s} {'p90':>7s} {'kept':>5s} "
           f"{'E|bias| kept':>12s} {'+ wave speed':>12s} {'wheel':>6s}   [sigma_e and biases in %]")
     per_site: dict[str, list[tuple[float, float, float]]] = {s: [] for s in SITES}
     for entry in load_benchmark().select(split="test"):
-        cfg = entry.config()
-        folder = args.data_dir / sequence_name(cfg)
-        if not folder.is_dir():
-            sys.exit(f"{folder}: missing (gpr-loc simulate --benchmark test --out {args.data_dir})")
-        sig, d, ratio = window_bounds(cfg, args.window)
+        sim = simulate(entry.config())
+        sig, d, ratio = window_bounds(sim, args.window)
         keep = sig < SIGMA_KEEP
         e_bias = np.sqrt(2 / np.pi) * np.sqrt(np.sum((sig[keep] * d[keep]) ** 2)) / d[keep].sum()
         floor = np.sum(d[keep] * ratio[keep]) / d[keep].sum() - 1.0
         total = np.sqrt(e_bias**2 + floor**2)
-        wheel = wheel_bias_pct(folder)
+        wheel = wheel_bias_pct(sim.sequence)
         per_site[entry.site].append((100 * e_bias, 100 * total, abs(wheel)))
         finite = sig[np.isfinite(sig)]
         print(f"{entry.site + '_' + str(entry.seed):12s} {sig.size:7d} {100 * np.median(sig):7.2f} "

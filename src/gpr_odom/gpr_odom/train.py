@@ -350,8 +350,8 @@ def _calibrate_scale(
 
 
 ROW_NOISE_FLOOR = 0.2
-"""Rows quieter than this fraction of the median row (above the airwave, where zero-time correction leaves
-little) are weighted as if this noisy: no row gets more than 5 times the weight of a typical one."""
+"""Rows quieter than this fraction of the median row (the first rows, before the airwave) are weighted as
+if this noisy: no row gets more than 5 times the weight of a typical one."""
 
 
 def row_noise(traces: np.ndarray) -> np.ndarray:
@@ -362,9 +362,9 @@ def row_noise(traces: np.ndarray) -> np.ndarray:
 
 
 def row_weights(ts: TrainingSet, train_idx: np.ndarray, rows: int) -> np.ndarray:
-    """(sites + 1, R) float32: per site 1 / its median noise profile over the training sequences (each profile
-    scaled to median 1 first and floored at `ROW_NOISE_FLOOR`), the last row for the unknown site from all of them;
-    every row scaled to mean 1."""
+    """(sites + 1, R) float32 row weights: per site 1 / the median over its training sequences of their noise
+    profiles (`row_noise`, each scaled to median 1), floored at `ROW_NOISE_FLOOR`; the last row (unknown site)
+    from every sequence; each row of the result scaled to mean 1. A site without training sequences gets 1."""
     seqs = np.unique(ts.sequence[train_idx])
     profiles, owner = [], []
     for q in seqs:
