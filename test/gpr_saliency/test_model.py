@@ -11,7 +11,7 @@ import torch
 from gpr_common.errors import ConfigError
 from gpr_saliency.config import VARIANTS, HvsModelConfig
 from gpr_saliency.errors import SaliencyInputError
-from gpr_saliency.model import HvsNet, MaxPool2x2, parameter_count
+from gpr_saliency.model import HvsNet, MaxPool2x2, parameter_count, row_whitening
 
 
 def windows(cfg: HvsModelConfig, batch: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
@@ -82,13 +82,34 @@ def test_a_bad_architecture_is_refused_when_configured():
         HvsModelConfig(variant="hh")
 
 
-def test_the_output_does_not_depend_on_the_amplitude_scale_of_either_window(small_cfg):
-    model = HvsNet(small_cfg).eval()
+def test_the_output_does_not_depend_on_the_amplitude_scale_of_either_window_without_row_whitening(small_cfg):
+    model = HvsNet(small_cfg.replace(whiten_rows=False)).eval()
     prev, curr = windows(small_cfg, 4)
     with torch.no_grad():
         a = model(prev, curr)
         b = model(1000.0 * prev, 0.01 * curr)
     torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+def test_with_row_whitening_the_output_does_not_depend_on_a_gain_per_row_shared_by_both_windows(small_cfg):
+    # the SEC gain is such a gain; both windows get the same row weights so that they stay comparable
+    model = HvsNet(small_cfg).eval()
+    prev, curr = windows(small_cfg, 4)
+    gain = torch.linspace(0.5, 2.0, small_cfg.rows)[:, None] * 300.0
+    with torch.no_grad():
+        a = model(prev, curr)
+        b = model(gain * prev, gain * curr)
+    torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+def test_row_whitening_weights_each_row_by_one_over_its_noise_level_with_a_floor():
+    g = torch.Generator().manual_seed(0)
+    sigma = torch.tensor([1.0, 2.0, 4.0, 8.0, 0.01])
+    prev, curr = (torch.randn(1, 5, 2000, generator=g) * sigma[:, None] for _ in range(2))
+    w = row_whitening(prev, curr)[0, :, 0]
+    ratio = w[:4] * sigma[:4]
+    torch.testing.assert_close(ratio / ratio.mean(), torch.ones(4), rtol=0.08, atol=0.0)
+    assert float(w[4]) == pytest.approx(float(w.max())) and float(w[4] / w[1]) < 2.0 / 0.2 * 1.1
 
 
 def test_the_input_pooling_averages_blocks_of_rows_and_traces(small_cfg):

@@ -61,3 +61,13 @@ def test_missing_files_are_named(tmp_path, small_cfg, weights_writer):
     manifest_path(path).unlink()
     with pytest.raises(SaliencyWeightsError, match="manifest not found"):
         load_weights(path)
+
+
+def test_a_manifest_from_before_row_whitening_loads_a_model_without_it(tmp_path, small_cfg, weights_writer):
+    plain = small_cfg.replace(whiten_rows=False)
+    path = weights_writer(tmp_path / "hvs.pt", plain, seed=3)
+    mpath = manifest_path(path)
+    doc = json.loads(mpath.read_text())
+    del doc["model_config"]["whiten_rows"]
+    mpath.write_text(json.dumps(doc))
+    assert load_weights(path, variant="hvs").model.cfg.whiten_rows is False

@@ -123,11 +123,14 @@ def load_state(
     build: Callable[[Any], Any],
     device: str = "cpu",
     check: Callable[[Path, dict[str, Any], Any], None] | None = None,
+    absent: dict[str, Any] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """Check and load a weights file: returns (model in eval mode, manifest).
 
     ``build(cfg)`` makes the model from the manifest's model config; ``check(path, manifest, cfg)``
-    may refuse it (raising ``fmt.error``) before any tensor is read.
+    may refuse it (raising ``fmt.error``) before any tensor is read. ``absent``: the value of each
+    model-config field that manifests written before the field existed lack (what those models were),
+    used instead of the field's current default.
     """
     import torch
 
@@ -142,7 +145,7 @@ def load_state(
         raise fmt.error(f"{path}: sha256 {digest[:12]}... does not match the manifest's "
                         f"{str(doc['weights_sha256'])[:12]}... (corrupt or replaced file)")
     try:
-        cfg = config_cls.from_mapping(doc["model_config"], source=str(mpath))
+        cfg = config_cls.from_mapping({**(absent or {}), **doc["model_config"]}, source=str(mpath))
     except (ConfigError, AttributeError, TypeError) as exc:
         raise fmt.error(f"{mpath}: bad model_config ({first_line(exc)})") from None
     if check is not None:

@@ -60,18 +60,10 @@ def read_manifest(path: Path | str) -> dict[str, Any]:
     return common.read_manifest(path, WEIGHTS)
 
 
-class _ManifestModelConfig:
-    """`ModelConfig` as a manifest spells it: manifests written before ``whiten_rows`` existed describe models
-    without row weights, so a missing key means False there (not the field's default)."""
-
-    @staticmethod
-    def from_mapping(mapping: dict[str, Any], *, source: str) -> ModelConfig:
-        return ModelConfig.from_mapping({"whiten_rows": False, **mapping}, source=source)
-
-
 def load_weights(path: Path | str | None = None, *, device: str = "cpu") -> LoadedWeights:
     """Load and check a weights file (default: the shipped one); WeightsError names what is wrong."""
     path = Path(path) if path else shipped_weights_path()
-    model, doc = common.load_state(path, WEIGHTS, config_cls=_ManifestModelConfig, build=GprOdomNet,
-                                   device=device)
+    # manifests from before row whitening describe models without it
+    model, doc = common.load_state(path, WEIGHTS, config_cls=ModelConfig, build=GprOdomNet, device=device,
+                                   absent={"whiten_rows": False})
     return LoadedWeights(path=path, model=model, manifest=doc)

@@ -63,6 +63,11 @@ class HvsModelConfig(Config):
     )
     fc_hidden: int = param(32, "width of the hidden layer of the binary head", unit="units", lo=2, hi=1024)
     dropout: float = param(0.2, "dropout before the head's output layer", lo=0.0, hi=0.9)
+    whiten_rows: bool = param(
+        True, "divide each row of a pair by its noise level in that pair (robust second differences along the "
+        "track, over both windows; floored at 0.2 of the median row) before the unit-RMS scaling: the SEC gain "
+        "lifts the deep noise many times over, and unweighted it fills the window",
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()

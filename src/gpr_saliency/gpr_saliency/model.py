@@ -63,13 +63,23 @@ class Branch(nn.Module):
         return self.body(x)
 
 
+def row_whitening(prev: torch.Tensor, curr: torch.Tensor, *, floor: float = 0.2) -> torch.Tensor:
+    """(B, R, 1) weights: 1 / each row's white-noise level in the pair ``prev``, ``curr`` (B, R, W), from the
+    median absolute second difference along the track over both windows, floored at ``floor`` x the median row."""
+    d2 = torch.cat([x[..., 2:] - 2.0 * x[..., 1:-1] + x[..., :-2] for x in (prev, curr)], dim=-1)
+    sigma = d2.abs().median(dim=-1).values
+    sigma = torch.maximum(sigma, floor * sigma.median(dim=-1, keepdim=True).values + 1e-12)
+    return (1.0 / sigma)[..., None]
+
+
 class HvsNet(nn.Module):
     """HVS-Net (or one of its ablations): the logit of "this pair is salient".
 
     Shape:
         prev, curr: ``(B, R, W)`` float windows, rows depth, columns traces (oldest first),
-        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (each window is
-        normalised to unit RMS on entry).
+        R = ``cfg.rows``, W = ``cfg.window_traces``; any amplitude scale (with ``cfg.whiten_rows``
+        both windows' rows are first weighted by `row_whitening` of the pair, so a gain per row such
+        as the SEC gain drops out; then each window is normalised to unit RMS).
         output: ``(B,)`` logits; ``sigmoid`` gives the score in [0, 1].
 
     Internals for the defaults (R 201, W 64, depth pool 4, trace pool 2, n 5, branches 8-16,
@@ -118,6 +128,9 @@ class HvsNet(nn.Module):
 
     def inputs(self, prev: torch.Tensor, curr: torch.Tensor) -> torch.Tensor:
         """The two normalised windows, average-pooled, as channels: ``(B, 2, R // p_depth, W // p_trace)``."""
+        if self.cfg.whiten_rows:
+            w = row_whitening(prev, curr)
+            prev, curr = prev * w, curr * w
         x = torch.stack([normalise(prev), normalise(curr)], dim=1)
         return nn.functional.avg_pool2d(x, (self.cfg.depth_pool, self.cfg.trace_pool))
 

@@ -108,6 +108,7 @@ def load_weights(
         if cfg.variant != variant:
             raise SaliencyWeightsError(f"{path}: holds HVS-Net variant {cfg.variant!r}, but {variant!r} was asked for")
 
+    # manifests from before row whitening describe models without it
     model, doc = common.load_state(path, WEIGHTS, config_cls=HvsModelConfig, build=HvsNet, device=device,
-                                   check=check)
+                                   check=check, absent={"whiten_rows": False})
     return LoadedWeights(path=path, model=model, manifest=doc)
