@@ -9,7 +9,8 @@
   ``hvs`` ``hv`` ``hs`` ``vs`` (the pairs each keeps) and ``wheel_encoder`` (the encoder over
   the same pair intervals): ``rmse_cm``, ``kept_fraction``, ``n_pairs``;
 - ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
-  ``gpr`` on the salient pairs, ``gpr_all_pairs`` and ``wheel_encoder``;
+  ``gpr`` on the salient pairs, ``wheel_encoder_salient_pairs`` (the encoder over the same
+  intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
 - ``ordering``: per site and overall, whether intermittent < continuous < IMU+WE holds;
 - ``timing`` (wall times, real-time factor: the only part that changes between identical runs)
   and, after an online check, ``online``.
@@ -156,7 +157,8 @@ def displacement_table(results: Sequence) -> dict[str, dict[str, dict[str, float
 
 
 def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, float | None]]:  # noqa: ANN001
-    """Mean |per-sequence scale bias| [%] per site and overall: GPR on salient / all pairs, wheel encoder."""
+    """Mean |per-sequence scale bias| [%] per site and overall: GPR and the wheel encoder, each on the salient
+    pairs and on all pairs."""
     from gpr_odom.metrics import displacement_metrics
 
     if not results:
@@ -173,6 +175,7 @@ def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dic
 
         out[group] = {
             "gpr": pct(d["est"], sel & salient) if have_gpr and salient is not None else None,
+            "wheel_encoder_salient_pairs": pct(d["wheel"], sel & salient) if salient is not None else None,
             "gpr_all_pairs": pct(d["est"], sel) if have_gpr else None,
             "wheel_encoder": pct(d["wheel"], sel),
         }
@@ -331,8 +334,8 @@ def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
         facts = (f"The {gate.upper()} gate keeps {_f(None if kept is None else 100 * kept, 0)} % of the pairs; GPR's "
                  f"displacement RMSE is {_f(kept_c, 2)} cm on them against {_f(all_c, 2)} cm on all pairs (wheel "
                  f"encoder {_f(wheel_c, 2)} cm); GPR's mean |scale bias| is {_f(b.get('gpr'), 2)} % on the kept "
-                 f"pairs and {_f(b.get('gpr_all_pairs'), 2)} % on all, the encoder's "
-                 f"{_f(b.get('wheel_encoder'), 2)} %.")
+                 f"pairs (the encoder's {_f(b.get('wheel_encoder_salient_pairs'), 2)} % on them) and "
+                 f"{_f(b.get('gpr_all_pairs'), 2)} % on all (the encoder's {_f(b.get('wheel_encoder'), 2)} %).")
         why = []
         gb_kept, gb_all, wb = b.get("gpr"), b.get("gpr_all_pairs"), b.get("wheel_encoder")
         if gb_all is not None and wb is not None and gb_all >= wb:
@@ -371,9 +374,11 @@ def classifier_markdown(doc: Mapping[str, Any]) -> str:
 
 
 def bias_markdown(doc: Mapping[str, Any]) -> str:
-    """Mean |per-sequence scale bias| of GPR (salient and all pairs) and of the wheel encoder."""
-    lines = ["| group | GPR, salient pairs | GPR, all pairs | wheel encoder |", "|---|---:|---:|---:|"]
-    lines += [f"| {g} | {_f(b.get('gpr'), 2)} | {_f(b.get('gpr_all_pairs'), 2)} | {_f(b.get('wheel_encoder'), 2)} |"
+    """Mean |per-sequence scale bias| of GPR and of the wheel encoder, on the salient pairs and on all pairs."""
+    keys = ("gpr", "wheel_encoder_salient_pairs", "gpr_all_pairs", "wheel_encoder")
+    lines = ["| group | GPR, salient pairs | wheel encoder, salient pairs | GPR, all pairs | wheel encoder, all pairs"
+             " |", "|---|---:|---:|---:|---:|"]
+    lines += [f"| {g} | " + " | ".join(_f(b.get(k), 2) for k in keys) + " |"
               for g, b in doc.get("odometry_bias_pct", {}).items()]
     return "\n".join(lines)
 

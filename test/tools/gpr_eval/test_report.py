@@ -68,7 +68,8 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
         assert all({"rmse_cm", "kept_fraction"} <= set(cell) for cell in row.values())
         assert row["odomnet"]["kept_fraction"] == 1.0 and 0.0 < row["hvs"]["kept_fraction"] < 1.0
     for row in doc["odometry_bias_pct"].values():
-        assert {"gpr", "wheel_encoder"} <= set(row) and row["wheel_encoder"] >= 0.0
+        assert set(row) == {"gpr", "wheel_encoder_salient_pairs", "gpr_all_pairs", "wheel_encoder"}
+        assert row["wheel_encoder"] >= 0.0
     # one sequence: the weighted ATE is its ATE
     assert doc["weighted_ate_m"]["overall"]["imu_we"] == seq["ate_m"]["imu_we"]
 
@@ -81,6 +82,21 @@ def test_table_one_rmse_is_the_rmse_of_the_signed_displacements(doc: dict, evalu
         100 * np.sqrt(np.mean(err**2)), rel=1e-5)
     kept = p.salient["hvs"][p.valid]
     assert doc["displacement_rmse_cm"]["overall"]["hvs"]["kept_fraction"] == pytest.approx(kept.mean(), abs=1e-4)
+
+
+@pytest.mark.slow
+def test_the_bias_table_compares_gpr_and_the_encoder_on_the_same_salient_pairs(doc: dict, evaluated):
+    p = evaluated.pairs
+    kept = p.valid & p.salient["hvs"]
+
+    def bias_pct(est: np.ndarray) -> float:  # one sequence: |sum of est along the true direction / sum |true| - 1|
+        true = p.true_m[kept]
+        return 100 * abs((np.sign(true) * est[kept]).sum() / np.abs(true).sum() - 1)
+
+    row = doc["odometry_bias_pct"]["overall"]
+    assert row["gpr"] == pytest.approx(bias_pct(p.signed_m), abs=1e-3)
+    assert row["wheel_encoder_salient_pairs"] == pytest.approx(bias_pct(p.wheel_m), abs=1e-3)
+    assert row["wheel_encoder_salient_pairs"] != row["wheel_encoder"]
 
 
 @pytest.mark.slow
