@@ -11,7 +11,8 @@
 - ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
   ``gpr`` on the salient pairs, ``wheel_encoder_salient_pairs`` (the encoder over the same
   intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
-- ``ordering``: per site and overall, whether intermittent < continuous < IMU+WE holds;
+- ``ordering``: per site and overall, whether intermittent < continuous < IMU+WE holds (each step by at
+  least `ORDER_MARGIN_M`);
 - ``timing`` (wall times, real-time factor: the only part that changes between identical runs)
   and, after an online check, ``online``.
 
@@ -206,13 +207,19 @@ def classifier_table(results: Sequence) -> dict[str, dict[str, dict[str, float |
     return out
 
 
+ORDER_MARGIN_M = 0.001
+"""A mode is below another only when its Weighted-ATE is lower by at least this much [m], the tables'
+resolution: smaller differences are ties, not an ordering."""
+
+
 def ordering(weighted: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, bool | None]]:
-    """Per group: intermittent < continuous, continuous < IMU+WE, and both (None where a number is missing)."""
+    """Per group: intermittent < continuous, continuous < IMU+WE (each by at least `ORDER_MARGIN_M`), and both
+    (None where a number is missing)."""
     out = {}
     for group, row in weighted.items():
         i, c, w = row.get("intermittent"), row.get("continuous"), row.get("imu_we")
-        a = None if i is None or c is None else i < c
-        b = None if c is None or w is None else c < w
+        a = None if i is None or c is None else i <= c - ORDER_MARGIN_M
+        b = None if c is None or w is None else c <= w - ORDER_MARGIN_M
         out[group] = {"intermittent_below_continuous": a, "continuous_below_imu_we": b,
                       "holds": None if a is None or b is None else a and b}
     return out

@@ -47,6 +47,13 @@ def test_ordering_says_where_intermittent_below_continuous_below_imu_we_holds():
     assert got["z"]["holds"] is None
 
 
+def test_a_difference_below_the_tables_resolution_is_a_tie_not_an_ordering():
+    got = ordering({"x": {"imu_we": 0.4480, "continuous": 0.4476, "intermittent": 0.4472},
+                    "y": {"imu_we": 0.4480, "continuous": 0.4465, "intermittent": 0.4450}})
+    assert got["x"] == {"intermittent_below_continuous": False, "continuous_below_imu_we": False, "holds": False}
+    assert got["y"]["holds"] is True
+
+
 @pytest.fixture(scope="module")
 def doc(evaluated) -> dict:
     return build_results([evaluated], config={"gpr_eval": {"gate_variant": "hvs"}}, data={"source": "test"},
