@@ -29,7 +29,8 @@ exactly, the mean of their estimates (an ensemble), and the mean pairwise correl
 per-sequence biases (near 1: the error belongs to the sequences' ground, not to one training run).
 
 With ``--train-extra N`` it first generates N more 80 s training sequences per site (seeds 200..,
-never a benchmark seed) into ``--extra-dir``, trains on them plus the benchmark's training split
+never a benchmark seed; N = 0: none, the data of `gpr-loc train odom`) into ``--extra-dir``, trains on them
+plus the benchmark's training split
 (the benchmark's validation sequences stay the validation sequences) with the current recipe
 (`TrainConfig` defaults) or the shipped weights' (``--recipe shipped``: depth_pool 2, no mean-trace
 removal, fixed pairs, no speed augmentation, EMA or scale calibration), writes ``--out`` and
@@ -307,7 +308,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--weights", type=Path, nargs="+", default=[None], metavar="FILE",
                    help="GPR-OdomNet weights (default: the shipped ones); several are also compared")
     p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), help="benchmark sequences")
-    p.add_argument("--train-extra", type=int, default=0, help="train first, with N extra sequences per site")
+    p.add_argument("--train-extra", type=int, default=None, metavar="N",
+                   help="train first, with N extra sequences per site (0: the benchmark's training split alone)")
     p.add_argument("--extra-dir", type=Path, default=Path("data/extra"), help="where the extra sequences go")
     p.add_argument("--recipe", choices=("current", "shipped"), default="current", help="training recipe")
     p.add_argument("--threshold", type=float, default=0.5, help="a stricter gate threshold to compare (default 0.5)")
@@ -316,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time-budget", type=float, default=330.0, help="training wall-time budget [s]")
     p.add_argument("--out", type=Path, default=Path("/tmp/odom_bias_study.pt"), help="weights to write")
     args = p.parse_args(argv)
-    weights = [train_with_extra(args)] if args.train_extra > 0 else args.weights
+    weights = [train_with_extra(args)] if args.train_extra is not None else args.weights
     split = load_test_split(args.data_dir, args.threshold)
     models = {}
     for w in weights:
