@@ -10,6 +10,7 @@ import pytest
 from gpr_eval.config import MODES, EvalConfig
 from gpr_eval.pairs import NEVER
 from gpr_eval.pipeline import ModelPaths, PipelineConfig, evaluate_prepared, evaluate_sequence, prepare_sequence
+from gpr_eval.report import sequence_entry
 
 pytestmark = pytest.mark.slow
 
@@ -43,12 +44,19 @@ def test_the_pair_table_holds_every_pair_with_its_emission_after_its_current_win
 
 def test_rerunning_the_pipeline_gives_identical_numbers(evaluated, short_sequence: Path, random_models: ModelPaths):
     again = evaluate_sequence(short_sequence, PipelineConfig(), random_models)
+    assert sequence_entry(again) == sequence_entry(evaluated)  # what results.json reports
+    for name in ("dist_m", "variance_m2", "sign", "t_emit_ns"):
+        np.testing.assert_array_equal(getattr(again.pairs, name), getattr(evaluated.pairs, name))
+    for variant, scores in evaluated.pairs.scores.items():
+        np.testing.assert_array_equal(again.pairs.scores[variant], scores)
     for mode in MODES:
         a, b = evaluated.modes[mode], again.modes[mode]
-        assert a.ate.ate_m == b.ate.ate_m and a.ate_causal.ate_m == b.ate_causal.ate_m
-        np.testing.assert_array_equal(a.run.smoothed.p_odom_m, b.run.smoothed.p_odom_m)
         np.testing.assert_array_equal(a.run.causal_t_ns, b.run.causal_t_ns)
-    np.testing.assert_array_equal(evaluated.pairs.scores["hvs"], again.pairs.scores["hvs"])
+        # from bit-identical inputs the fusion differs by ~1e-12 m in about one process in ten (measured): its
+        # vectorised kernels (gtsam's Eigen, numpy) can round by where the allocator put their arrays
+        np.testing.assert_allclose(a.run.smoothed.p_odom_m, b.run.smoothed.p_odom_m, rtol=0, atol=1e-9)
+        assert a.ate.ate_m == pytest.approx(b.ate.ate_m, rel=1e-9, abs=0)
+        assert a.ate_causal.ate_m == pytest.approx(b.ate_causal.ate_m, rel=1e-9, abs=0)
 
 
 def test_without_weights_only_imu_we_runs_and_gives_the_same_trajectory(evaluated, short_sequence, tmp_path):
