@@ -153,6 +153,12 @@ def label_intervals(sequence, t0_ns: np.ndarray, t1_ns: np.ndarray, cfg: LabelCo
     return PairLabels(dist_m=dist, wheel_m=wheel_m, valid=valid)
 
 
+def white_noise_sigma(d2: np.ndarray, axis: int | None = None) -> np.ndarray | float:
+    """Robust sigma of the white noise under second differences ``d2`` along the track (over ``axis``; all
+    values when None): the MAD of ``x[i+1] - 2 x[i] + x[i-1]``, whose white-noise variance is 6 sigma^2."""
+    return 1.4826 * np.median(np.abs(d2), axis=axis) / np.sqrt(6.0)
+
+
 def normalise_window(x: np.ndarray) -> np.ndarray:
     """Windows ``(..., R, W)`` scaled to unit RMS each (an all-zero window stays zero), float32."""
     a = np.asarray(x, dtype=np.float32)
@@ -341,7 +347,7 @@ def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = 
     raw = np.concatenate(segments)
     scale = 1.0 / np.sqrt(np.mean(np.square(raw)) + 1e-12)
     d2 = np.concatenate([np.diff(seg, n=2, axis=0).ravel() for seg in segments if seg.shape[0] > 2] or [np.zeros(1)])
-    noise_rms = float(1.4826 * np.median(np.abs(d2)) / np.sqrt(6.0) * scale)
+    noise_rms = float(white_noise_sigma(d2) * scale)
     ts = sequence.total_station
     arc_t, arc = cumulative_arc_m(ts.t_ns, ts.pos_m, label_cfg)
     stream = TraceStream(

@@ -52,7 +52,7 @@ import numpy as np
 import torch
 
 from gpr_odom.config import ModelConfig, TrainConfig
-from gpr_odom.dataset import SequencePairs, TraceStream, normalise_window
+from gpr_odom.dataset import SequencePairs, TraceStream, normalise_window, white_noise_sigma
 from gpr_odom.epochs import EpochRun
 from gpr_odom.errors import DatasetError
 from gpr_odom.model import GprOdomNet, parameter_count
@@ -358,7 +358,7 @@ def row_noise(traces: np.ndarray) -> np.ndarray:
     """Robust white-noise level (R,) per row of a trace stream (T, R), from second differences along the track."""
     x = traces.astype(np.float32)
     d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
-    return 1.4826 * np.median(np.abs(d2), axis=0) / np.sqrt(6.0)
+    return white_noise_sigma(d2, axis=0)
 
 
 def row_weights(ts: TrainingSet, train_idx: np.ndarray, rows: int) -> np.ndarray:
