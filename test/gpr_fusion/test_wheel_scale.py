@@ -60,3 +60,25 @@ def test_the_random_walk_grows_the_variance_between_updates_and_reset_returns_to
     assert f.variance == pytest.approx(after_first + 1e-6 * 4.0, rel=1e-6)
     f.reset()
     assert (f.scale, f.used) == (1.0, 0) and math.isclose(f.sigma, 0.05)
+
+
+def test_with_a_shared_gpr_scale_error_the_scale_moves_only_its_prior_share_of_the_way():
+    f = _filter(gpr_bias_sigma=0.02)
+    _wheel(f, 0.6, seconds=10.0)
+    for _ in range(2000):  # GPR reads 3 % more than the wheel, almost without scatter
+        assert f.add_gpr(T0_NS + S_NS, T0_NS + S_NS + 400_000_000, 0.6 * 1.03, 1e-6**2)
+    p_s, p_b = 0.05**2, 0.02**2
+    assert f.scale == pytest.approx(1.0 + 0.03 * p_s / (p_s + p_b), abs=1e-6)
+    assert f.scale + f.gpr_bias == pytest.approx(1.03, abs=1e-6)
+    assert f.sigma == pytest.approx(math.sqrt(p_s * p_b / (p_s + p_b)), rel=1e-3)
+
+
+def test_one_gpr_speed_splits_its_innovation_between_the_wheel_scale_and_gprs_own_error():
+    f = _filter(gpr_bias_sigma=0.02)
+    _wheel(f, 0.5)
+    assert f.add_gpr(T0_NS + S_NS, T0_NS + 2 * S_NS, 0.52, 0.01**2)
+    p_s, p_b, h, r = 0.05**2, 0.02**2, 0.5, 0.01**2
+    s_var = h * h * (p_s + p_b) + r
+    assert f.scale == pytest.approx(1.0 + p_s * h / s_var * 0.02)
+    assert f.gpr_bias == pytest.approx(p_b * h / s_var * 0.02)
+    assert f.variance == pytest.approx(p_s - (p_s * h) ** 2 / s_var)

@@ -191,7 +191,7 @@ class FusionEstimator:
         self._scale = WheelScaleFilter(
             prior_sigma=c.wheel_scale_prior_sigma, random_walk=c.wheel_scale_random_walk,
             history_s=c.wheel_scale_history_s, min_speed_mps=c.wheel_scale_min_speed_mps,
-            gate_sigmas=c.wheel_scale_gate_sigmas,
+            gate_sigmas=c.wheel_scale_gate_sigmas, gpr_bias_sigma=c.wheel_scale_gpr_bias_sigma,
         )
         self._begin_init()
 

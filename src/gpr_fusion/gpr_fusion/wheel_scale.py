@@ -6,10 +6,15 @@ wrong scale and outweigh every GPR factor (2.5 Hz, ~10x larger sigma) by orders 
 filter estimates s = true forward speed / wheel reading from each GPR observation and the wheel's
 mean speed over the same window:
 
-    v_gpr = s * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
+    v_gpr = (s + b) * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
 
-and the graph's wheel factors use s * v_wheel. Without GPR nothing updates s: it stays 1 (the
-wheel as read). Bounded cost: O(1) per observation plus a wheel history of `history_s`.
+and the graph's wheel factors use s * v_wheel. ``b`` is GPR's own scale error, shared by all its
+speeds of a run (the wave speed it assumes, the ground it reads): prior N(0, `gpr_bias_sigma`^2),
+constant. Its reported variance covers the scatter of one speed, which averages out; b does not,
+so however many GPR speeds agree, s only moves the share sigma_s^2 / (sigma_s^2 + sigma_b^2) of
+the way to them (0 = GPR's scale taken as exact: the filter is scalar). Without GPR nothing
+updates s: it stays 1 (the wheel as read). Bounded cost: O(1) per observation plus a wheel
+history of `history_s`.
 
 Chosen over a scale variable in the factor graph (tried: one per keyframe, per block, per minute,
 each wheel factor constraining forward = S x wheel speed): that variable, shared by the wheel
@@ -30,15 +35,17 @@ class WheelScaleFilter:
     """Scale s of the wheel speed (prior 1 +- `prior_sigma`) from GPR speeds over windows.
 
     `add_wheel(t_ns, v)` keeps the wheel speeds of the last `history_s`; `add_gpr(t0, t1, v, var)`
-    updates s with a GPR speed over [t0, t1] where the wheel's mean speed there is at least
-    `min_speed_mps` (else no scale information); innovations beyond `gate_sigmas` (0: none) are
-    refused. Stamps are int ns.
+    updates s (and GPR's shared scale error b, prior 0 +- `gpr_bias_sigma`) with a GPR speed over
+    [t0, t1] where the wheel's mean speed there is at least `min_speed_mps` (else no scale
+    information); innovations beyond `gate_sigmas` (0: none) are refused. Stamps are int ns.
     """
 
     def __init__(
-        self, *, prior_sigma: float, random_walk: float, history_s: float, min_speed_mps: float, gate_sigmas: float
+        self, *, prior_sigma: float, random_walk: float, history_s: float, min_speed_mps: float, gate_sigmas: float,
+        gpr_bias_sigma: float = 0.0,
     ) -> None:
         self.prior_sigma = float(prior_sigma)
+        self.gpr_bias_sigma = float(gpr_bias_sigma)
         self.random_walk = float(random_walk)
         self.history_ns = int(round(history_s * 1e9))
         self.min_speed_mps = float(min_speed_mps)
@@ -48,11 +55,17 @@ class WheelScaleFilter:
     def reset(self) -> None:
         """Back to the prior; the wheel history is cleared."""
         self.scale = 1.0
-        self.variance = self.prior_sigma**2
+        self.gpr_bias = 0.0
+        self._cov = np.diag([self.prior_sigma**2, self.gpr_bias_sigma**2])  # of (s, b)
         self.used = self.refused = 0
         self._t_ns: int | None = None
         self._wheel_t: deque[int] = deque()
         self._wheel_v: deque[float] = deque()
+
+    @property
+    def variance(self) -> float:
+        """Variance of the scale estimate."""
+        return float(self._cov[0, 0])
 
     @property
     def sigma(self) -> float:
@@ -83,17 +96,20 @@ class WheelScaleFilter:
         v_wheel = self.wheel_mean_mps(t_start_ns, t_end_ns)
         if v_wheel is None or abs(v_wheel) < self.min_speed_mps:
             return False
-        variance = self.variance
+        cov = self._cov.copy()
         if self._t_ns is not None and t_end_ns > self._t_ns:
-            variance += self.random_walk**2 * (t_end_ns - self._t_ns) * 1e-9
-        innovation = float(v_fwd_mps) - self.scale * v_wheel
-        s_var = v_wheel**2 * variance + float(variance_m2ps2)
+            cov[0, 0] += self.random_walk**2 * (t_end_ns - self._t_ns) * 1e-9
+        h = np.array([v_wheel, v_wheel])
+        innovation = float(v_fwd_mps) - (self.scale + self.gpr_bias) * v_wheel
+        ph = cov @ h
+        s_var = float(h @ ph) + float(variance_m2ps2)
         if self.gate_sigmas > 0.0 and innovation**2 > self.gate_sigmas**2 * s_var:
             self.refused += 1
             return False
-        gain = variance * v_wheel / s_var
-        self.scale += gain * innovation
-        self.variance = (1.0 - gain * v_wheel) * variance
+        gain = ph / s_var
+        self.scale += float(gain[0]) * innovation
+        self.gpr_bias += float(gain[1]) * innovation
+        self._cov = cov - np.outer(gain, ph)
         self._t_ns = t_end_ns if self._t_ns is None else max(self._t_ns, t_end_ns)
         self.used += 1
         return True
