@@ -191,7 +191,7 @@ gpr_fusion:
     wheel_scale_state: false
     # prior sigma of the wheel scale s (mean 1); range 1e-06..1.0; default 0.05
     wheel_scale_prior_sigma: 0.05
-    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; the shipped GPR-OdomNet's mean absolute per-sequence bias on salient test pairs is 1.6 %): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them; 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.02
+    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; compare odometry_bias_pct of gpr-loc evaluate): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them; 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.02
     wheel_scale_gpr_bias_sigma: 0.02
     # random-walk density of the wheel scale s [1/sqrt(s)]; range 0.0..1.0; default 0.0001
     wheel_scale_random_walk: 0.0001

@@ -121,10 +121,9 @@ class FusionConfig(Config):
     )
     wheel_scale_prior_sigma: float = param(0.05, "prior sigma of the wheel scale s (mean 1)", lo=1e-6, hi=1.0)
     wheel_scale_gpr_bias_sigma: float = param(
-        0.02, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; the "
-        "shipped GPR-OdomNet's mean absolute per-sequence bias on salient test pairs is 1.6 %): however many GPR speeds "
-        "agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them; 0 = GPR's scale taken "
-        "as exact", lo=0.0, hi=1.0,
+        0.02, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; compare "
+        "odometry_bias_pct of gpr-loc evaluate): however many GPR speeds agree, s moves only prior_sigma^2 / "
+        "(prior_sigma^2 + this^2) of the way to them; 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
     )
     wheel_scale_random_walk: float = param(
         1e-4, "random-walk density of the wheel scale s", unit="1/sqrt(s)", lo=0.0, hi=1.0
