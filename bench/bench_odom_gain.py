@@ -11,7 +11,8 @@ distance between the resampled window stamps. Factor 1 reproduces the node's pai
 prints the mean true and estimated distance per pair at each factor, and the gain: the change of the
 estimate over the change of the truth between the lowest and highest factor, per pair (1: a reader of
 the speed; 0: a reader of its prior), median and quartiles over the moving pairs (true distance above
-10 cm) whose resampled spans stay inside their segment.
+10 cm) whose resampled spans stay inside their segment; and the native slope: the least-squares slope of
+the estimate on the truth over the node's own pairs (factor 1), which measures the same without resampling.
 
 A gain below 1 makes the per-sequence scale bias depend on the sequence's speed: with estimates
 ``a + b * true`` scaled so that the validation sequences add up, a sequence whose mean distance per pair
@@ -72,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     rows: dict[str, list[np.ndarray]] = {s: [] for s in SITES}
     gains: dict[str, list[np.ndarray]] = {s: [] for s in SITES}
+    native: dict[str, list[np.ndarray]] = {s: [] for s in SITES}
     for sp in load_pairs(folders, progress=True):
         est = OdomEstimator.from_file(args.weights, site=sp.site, num_threads=1)
         cut = [resampled(sp, f, rng) for f in factors]
@@ -83,16 +85,20 @@ def main(argv: list[str] | None = None) -> int:
         ok = np.logical_and.reduce([c[3] for c in cut]) & sp.labels.valid & (np.abs(sp.labels.dist_m) > MOVING_M)
         rows[sp.site].append(np.concatenate([d[:, ok], e[:, ok]]))
         gains[sp.site].append((e[2] - e[0])[ok] / (d[2] - d[0])[ok])
+        moving = sp.labels.valid & (np.abs(sp.labels.dist_m) > MOVING_M)
+        native[sp.site].append(np.stack([d[1][moving], e[1][moving]]))
     print(f"\n{'site':8s} {'pairs':>6s} " + " ".join(f"{'f=' + format(f, 'g') + ' true/est':>16s}" for f in factors)
-          + f" {'gain median':>12s} {'q25':>6s} {'q75':>6s}   [m per pair]")
+          + f" {'gain median':>12s} {'q25':>6s} {'q75':>6s} {'native slope':>13s}   [m per pair]")
     for site in SITES:
         if not rows[site]:
             continue
         m = np.concatenate(rows[site], axis=1).mean(axis=1)
         g = np.concatenate(gains[site])
         cells = " ".join(f"{m[i]:7.3f} / {m[i + 3]:6.3f}" for i in range(3))
+        true, est = np.concatenate(native[site], axis=1)
+        slope = np.polyfit(true, est, 1)[0]
         print(f"{site:8s} {g.size:6d} {cells} {np.median(g):12.2f} {np.quantile(g, 0.25):6.2f} "
-              f"{np.quantile(g, 0.75):6.2f}")
+              f"{np.quantile(g, 0.75):6.2f} {slope:13.2f}")
     return 0
 
 
