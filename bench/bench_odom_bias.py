@@ -20,8 +20,11 @@ gives, once each sequence's own bias is taken out (block sums of 16 consecutive 
 the errors of overlapping windows count together; sqrt(2 / pi) times the standard deviation);
 and the share of the kept pairs' bias that comes from standing pairs (true distance below 3 cm per
 k traces: a standing cart shows the same flat picture as a moving one over featureless ground).
-Then per site the mean |bias| and RMSE, and how many kept moving windows are, by energy, mostly noise
-once their mean trace is removed (`roughness`; the network scales every window to unit RMS).
+Then per site the mean |bias| and RMSE, how many kept moving windows are, by energy, mostly noise
+once their mean trace is removed (`roughness`; the network scales every window to unit RMS), and the
+slope of the estimate on the truth over the moving pairs: all, kept by the gate, not kept, and the top
+quartile by reflector SNR (below 1, the network shrinks towards its prior and a sequence's bias follows
+its speed).
 
 The test split is preprocessed and gated once; with several ``--weights`` each gets these tables,
 and then one table compares them: mean |bias| per site as estimated and with the standing pairs read
@@ -273,6 +276,19 @@ def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], thres
         moving = np.concatenate([q.rough[q.kept & ~q.standing] for q in mine])
         print(f"{site:8s} {np.median(standing):6.2f} {np.median(moving):6.2f} "
               f"{100 * np.mean(moving >= 0.9 * NOISE_ROUGHNESS):6.1f}")
+    print(f"\n{'site':8s} slope of the estimate on the truth over the moving pairs (above 10 cm; 1: reads the speed, "
+          "0: reads its prior): all / kept by the gate / not kept / top quartile of reflector SNR")
+    for site in SITES:
+        mine = [q for q in split if q.site == site]
+        moving = [q.ok & (q.true > 0.1) for q in mine]
+        true = np.concatenate([q.true[m] for q, m in zip(mine, moving, strict=True)])
+        est = np.concatenate([est_by_seq[q.name][m] for q, m in zip(mine, moving, strict=True)])
+        kept = np.concatenate([q.kept[m] for q, m in zip(mine, moving, strict=True)])
+        snr = np.concatenate([q.snr[m] for q, m in zip(mine, moving, strict=True)])
+        top = snr >= np.nanquantile(snr, 0.75) if np.isfinite(snr).any() else np.zeros_like(kept)
+        cells = [np.polyfit(true[x], est[x], 1)[0] if x.sum() > 2 else float("nan")
+                 for x in (np.ones_like(kept), kept, ~kept, top)]
+        print(f"{site:8s} " + " ".join(f"{c:6.2f}" for c in cells))
 
 
 def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]]) -> None:
