@@ -53,6 +53,8 @@ import yaml
 SITES = ("gates_g", "nsh_b", "nsh_h")
 NOISE_ROUGHNESS = 2.0 * (1.0 - np.exp(-0.25))
 """`roughness` of white noise after a Gaussian of sigma 1 trace: 2 (1 - lag-1 autocorrelation exp(-1/4))."""
+MOVING_M = 0.10
+"""Pairs whose true distance is above this [m] enter the slope of the estimate on the truth."""
 STANDING_M = 0.03
 """Pairs whose true distance is below this [m per k traces] count as standing (the cart stops)."""
 SHIPPED_RECIPE = {"pairs_per_epoch": 0, "speed_factor_min": 1.0, "speed_factor_max": 1.0, "ema_decay": 0.0,
@@ -276,19 +278,23 @@ def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], thres
         moving = np.concatenate([q.rough[q.kept & ~q.standing] for q in mine])
         print(f"{site:8s} {np.median(standing):6.2f} {np.median(moving):6.2f} "
               f"{100 * np.mean(moving >= 0.9 * NOISE_ROUGHNESS):6.1f}")
-    print(f"\n{'site':8s} slope of the estimate on the truth over the moving pairs (above 10 cm; 1: reads the speed, "
-          "0: reads its prior): all / kept by the gate / not kept / top quartile of reflector SNR")
+    print(f"\n{'site':8s} slope of the estimate on the truth over the moving pairs (above {MOVING_M * 100:g} cm; "
+          "1: reads the speed, 0: reads its prior): all / kept by the gate / not kept / top quartile of reflector SNR")
     for site in SITES:
         mine = [q for q in split if q.site == site]
-        moving = [q.ok & (q.true > 0.1) for q in mine]
-        true = np.concatenate([q.true[m] for q, m in zip(mine, moving, strict=True)])
-        est = np.concatenate([est_by_seq[q.name][m] for q, m in zip(mine, moving, strict=True)])
-        kept = np.concatenate([q.kept[m] for q, m in zip(mine, moving, strict=True)])
-        snr = np.concatenate([q.snr[m] for q, m in zip(mine, moving, strict=True)])
+        moving = [q.ok & (q.true > MOVING_M) for q in mine]
+
+        true, kept, snr = (_pooled([getattr(q, k) for q in mine], moving) for k in ("true", "kept", "snr"))
+        est = _pooled([est_by_seq[q.name] for q in mine], moving)
         top = snr >= np.nanquantile(snr, 0.75) if np.isfinite(snr).any() else np.zeros_like(kept)
         cells = [np.polyfit(true[x], est[x], 1)[0] if x.sum() > 2 else float("nan")
                  for x in (np.ones_like(kept), kept, ~kept, top)]
         print(f"{site:8s} " + " ".join(f"{c:6.2f}" for c in cells))
+
+
+def _pooled(per_seq: list[np.ndarray], masks: list[np.ndarray]) -> np.ndarray:
+    """The masked values of several sequences, one after the other."""
+    return np.concatenate([x[m] for x, m in zip(per_seq, masks, strict=True)])
 
 
 def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]]) -> None:
