@@ -4,7 +4,7 @@ Run (from the repository root; the benchmark's test split in ``--data-dir``):
 
     python bench/bench_odom_gain.py [--weights FILE] [--factors 0.7 1.4]
 
-Every test pair is cut again from its sequence's trace stream (`gpr_odom.dataset.TraceStream.cut`, the
+Every test pair is cut again from its sequence's trace stream (`gpr_odom.dataset.SequencePairs.recut`, the
 training sampler's resampling, with its noise top-up), centred on the same place, with the traces resampled
 along the track by each speed factor: the same ground, seen ``factor`` times faster, its label the track
 distance between the resampled window stamps. Factor 1 reproduces the node's pair (checked). Per site it
@@ -32,26 +32,6 @@ MOVING_M = 0.10
 """Pairs whose true distance is above this [m] enter the gain."""
 
 
-def resampled(sp, factor: float, rng: np.random.Generator):  # noqa: ANN001, ANN201 - gpr_odom SequencePairs
-    """Pairs of ``sp`` cut again at ``factor``, centred on each pair: prev, curr (N, R, W) unit RMS, the true
-    distance (N,) [m] and whether the span stays inside its segment and is labelled (N,)."""
-    from gpr_odom.dataset import normalise_window
-    from gpr_preproc.config import PreprocConfig
-
-    pc = PreprocConfig()
-    w, k = pc.window_traces, pc.pair_step_traces
-    st = sp.stream
-    first = np.searchsorted(st.t_ns, sp.t_prev_ns) - w // 2  # the prev window's first trace
-    seg = np.searchsorted(st.segments[:, 0], first, side="right") - 1
-    span = k + w - 1
-    start = first + span / 2.0 - factor * span / 2.0
-    prev, curr, t_prev, t_curr = st.cut(seg, start, np.full(len(sp), factor), window_traces=w, step_traces=k,
-                                        rng=rng if factor != 1.0 else None)
-    dist, labelled = st.distance_m(t_prev, t_curr)
-    inside = (start >= st.segments[seg, 0]) & (start + factor * span <= st.segments[seg, 1] - 1)
-    return normalise_window(prev), normalise_window(curr), dist, labelled & inside
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped ones)")
@@ -62,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from gpr_odom.dataset import load_pairs
     from gpr_odom.inference import OdomEstimator
+    from gpr_preproc.config import PreprocConfig
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name
 
@@ -70,13 +51,15 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         sys.exit(f"{missing[0]}: missing (gpr-loc simulate --benchmark test --out {args.data_dir})")
     factors = (args.factors[0], 1.0, args.factors[1])
+    pc = PreprocConfig()
     rng = np.random.default_rng(0)
     rows: dict[str, list[np.ndarray]] = {s: [] for s in SITES}
     gains: dict[str, list[np.ndarray]] = {s: [] for s in SITES}
     native: dict[str, list[np.ndarray]] = {s: [] for s in SITES}
     for sp in load_pairs(folders, progress=True):
         est = OdomEstimator.from_file(args.weights, site=sp.site, num_threads=1)
-        cut = [resampled(sp, f, rng) for f in factors]
+        cut = [sp.recut(f, window_traces=pc.window_traces, step_traces=pc.pair_step_traces,
+                        rng=rng if f != 1.0 else None) for f in factors]
         node_prev = sp.windows[sp.prev_idx].astype(np.float32)
         if np.abs(cut[1][0] - node_prev).max() > 0.01:  # float16 storage of the node's windows
             sys.exit(f"{sp.name}: factor 1 does not reproduce the pairs")

@@ -156,3 +156,19 @@ def test_a_stream_resampled_by_a_factor_shows_that_many_times_the_distance_and_e
     want = filters.along_track(raw, st.gauss.astype(np.float64))[r:-r].T
     np.testing.assert_allclose(prev[1], want[:, :64], atol=1e-4)
     np.testing.assert_allclose(curr[1], want[:, 8:], atol=1e-4)
+
+
+def test_pairs_recut_at_factor_one_are_the_pairs_and_at_a_factor_cover_that_many_times_the_distance(make_run):
+    seq, _ = make_run(duration_s=12.0, speed_mps=0.5)
+    sp = pairs_from_sequence(seq)
+    prev, curr, dist, ok = sp.recut(1.0, window_traces=64, step_traces=8)
+    np.testing.assert_allclose(prev, sp.windows[sp.prev_idx].astype(np.float32), atol=0.01)
+    np.testing.assert_allclose(curr, sp.windows[sp.curr_idx].astype(np.float32), atol=0.01)
+    np.testing.assert_allclose(dist[ok], np.abs(sp.labels.dist_m[ok]), atol=1e-3)
+    _, _, fast, inside = sp.recut(1.5, window_traces=64, step_traces=8, rng=np.random.default_rng(0))
+    assert 0 < inside.sum() < ok.sum()  # the widened span leaves the stream at its ends
+    np.testing.assert_allclose(fast[inside], 1.5 * np.abs(sp.labels.dist_m[inside]), atol=3e-3)
+    idx = np.flatnonzero(inside)[::3]
+    sub_prev, _, sub_dist, _ = sp.recut(1.5, window_traces=64, step_traces=8, index=idx)
+    np.testing.assert_allclose(sub_dist, fast[idx])
+    assert sub_prev.shape == (idx.size, *prev.shape[1:])

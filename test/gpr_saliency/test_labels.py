@@ -42,6 +42,17 @@ def test_a_valid_pair_without_an_estimate_and_mismatched_arrays_are_errors():
         odom_error_labels(np.zeros(3), np.zeros(2), max_error_m=0.02)
 
 
+def test_with_speed_factors_every_row_must_be_within_its_factor_times_the_tolerance():
+    est = np.array([[0.20, 0.20, 0.20], [0.25, 0.20, 0.26], [0.15, 0.15, 0.17]])
+    true = np.array([[0.20, 0.20, 0.20], [0.26, 0.26, 0.26], [0.16, 0.16, 0.16]])
+    salient, error = odom_error_labels(est, true, max_error_m=0.02, factors=(1.0, 1.3, 0.8))
+    # pair 1 reads its prior at 1.3x (6 cm off, beyond 2.6 cm); pair 2 is 1 cm off at 0.8x (within 1.6 cm)
+    assert salient.tolist() == [True, False, True]
+    np.testing.assert_allclose(error, 0.0, atol=1e-12)
+    with pytest.raises(SaliencyInputError, match="need 3 factors"):
+        odom_error_labels(est, true, max_error_m=0.02)
+
+
 @pytest.mark.parametrize("window_traces", [8, 9])
 def test_the_trace_spans_of_pairs_are_the_traces_their_windows_were_cut_from(window_traces):
     rng = np.random.default_rng(4)

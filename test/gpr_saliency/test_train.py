@@ -19,6 +19,7 @@ from gpr_odom.weights import save_weights as save_odom_weights
 from gpr_saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
 from gpr_saliency.errors import LabelError
 from gpr_saliency.train import (
+    PairEstimates,
     build_set,
     choose_threshold,
     held_out_estimates,
@@ -93,12 +94,14 @@ def test_held_out_estimates_use_the_validation_part_of_trained_sequences_and_all
     )
     seen, unseen = sequence_pairs("1-a", "nsh_b", 20, seed=1), sequence_pairs("2-a", "nsh_b", 10, seed=2)
     est, source = held_out_estimates([seen, unseen], path)
-    assert np.isnan(est[0][:15]).all() and np.isfinite(est[0][15:]).all()
-    assert np.isfinite(est[1]).all()
+    assert [e.factors for e in est] == [(1.0,), (1.0,)]
+    assert np.isnan(est[0].est_m[0, :15]).all() and np.isfinite(est[0].est_m[0, 15:]).all()
+    assert np.isfinite(est[1].est_m).all()
     want, _ = OdomEstimator(model, VarianceModel(1e-4, 0.1), site="nsh_b").estimate_batch(
         unseen.windows[unseen.prev_idx].astype(np.float32), unseen.windows[unseen.curr_idx].astype(np.float32)
     )
-    np.testing.assert_allclose(est[1], want, rtol=1e-5)
+    np.testing.assert_allclose(est[1].est_m[0], want, rtol=1e-5)
+    np.testing.assert_allclose(est[1].true_m[0], 0.2)
     assert source["kind"] == "held_out" and source["odom_val_fraction"] == 0.25
 
 
@@ -116,13 +119,18 @@ def labelled_pairs() -> list[SequencePairs]:
     return out
 
 
-def estimates_from_structure(pairs: list[SequencePairs]) -> list[np.ndarray]:
+def recorded(est_m: np.ndarray, sp: SequencePairs) -> PairEstimates:
+    """Estimates (N,) of the pairs as recorded only."""
+    return PairEstimates(factors=(1.0,), est_m=est_m[None, :], true_m=np.abs(sp.labels.dist_m)[None, :])
+
+
+def estimates_from_structure(pairs: list[SequencePairs]) -> list[PairEstimates]:
     """An 'odometry model' right to 1 cm on pairs whose windows show a hyperbola, 10 cm off otherwise."""
     est = []
     for sp in pairs:
         structured = np.arange(len(sp) + 1) % 4 < 2
         good = structured[sp.prev_idx] & structured[sp.curr_idx]
-        est.append(np.where(good, 0.21, 0.30))
+        est.append(recorded(np.where(good, 0.21, 0.30), sp))
     return est
 
 
@@ -140,7 +148,29 @@ def test_the_labelled_set_applies_the_rule_and_splits_by_sequence():
 def test_a_set_without_both_classes_is_refused():
     pairs = labelled_pairs()
     with pytest.raises(LabelError, match="need both classes"):
-        build_set(pairs, [np.full(len(sp), 0.2) for sp in pairs], label_cfg=SaliencyLabelConfig())
+        build_set(pairs, [recorded(np.full(len(sp), 0.2), sp) for sp in pairs], label_cfg=SaliencyLabelConfig())
+
+
+def test_with_speed_factors_a_pair_is_salient_only_when_it_is_read_at_every_factor():
+    pairs = labelled_pairs()
+    est = []
+    for sp, e in zip(pairs, estimates_from_structure(pairs), strict=True):
+        prior = np.full(len(sp), 0.21)  # a reader of its prior at 1.25x: 5.5 cm off, beyond 1.25 x 2 cm
+        reader = np.where(e.est_m[0] == 0.21, 0.25, 0.30)
+        half = np.arange(len(sp)) < len(sp) // 2
+        est.append(PairEstimates(
+            factors=(1.0, 1.25),
+            est_m=np.stack([e.est_m[0], np.where(half, prior, reader)]),
+            true_m=np.stack([e.true_m[0], 1.25 * e.true_m[0]]),
+        ))
+    cfg = SaliencyLabelConfig(max_error_m=0.02, speed_factors=(1.25,))
+    data = build_set(pairs, est, label_cfg=cfg)
+    half = np.concatenate([np.arange(len(sp)) < len(sp) // 2 for sp in pairs])
+    was = np.concatenate([e.est_m[0] == 0.21 for e in estimates_from_structure(pairs)])
+    assert data.salient.tolist() == (was & ~half).tolist()
+    np.testing.assert_allclose(data.error_m, np.where(was, 0.01, 0.10), atol=1e-9)  # the error as recorded
+    with pytest.raises(LabelError, match=r"speed factors \[1.0\], the labels need \[1.0, 1.25\]"):
+        build_set(pairs, estimates_from_structure(pairs), label_cfg=cfg)
 
 
 def test_a_short_run_logs_every_epoch_keeps_the_best_and_is_reproducible(small_cfg, tmp_path):
@@ -220,4 +250,4 @@ def test_cross_fitting_labels_every_pair_with_a_model_that_did_not_train_on_its_
     assert [len(m["trained_on"]) for m in source["fold_metrics"]] == [2, 2]
     for m in source["fold_metrics"]:
         assert not set(m["trained_on"]) & {n for n, f in source["fold_of_sequence"].items() if f == m["fold"]}
-    assert all(np.isfinite(e).all() and (e >= 0).all() for e in est)
+    assert all(np.isfinite(e.est_m).all() and (e.est_m >= 0).all() for e in est)

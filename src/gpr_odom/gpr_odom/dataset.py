@@ -285,6 +285,35 @@ class SequencePairs:
         prev = self.windows[self.prev_idx[i]].astype(np.float32)
         return prev, self.windows[self.curr_idx[i]].astype(np.float32)
 
+    def recut(
+        self, factor: float, *, window_traces: int, step_traces: int, rng: np.random.Generator | None = None,
+        index: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Pairs ``index`` (M,) (default all N) cut again from the `stream` (`TraceStream.cut`), centred on
+        the same place, their traces resampled by ``factor``: the same ground seen ``factor`` times faster.
+        Factor 1 gives the pairs themselves (to float16 rounding); ``rng`` tops up the noise interpolation
+        removes.
+
+        Returns prev, curr (M, R, W) float32 unit RMS, the unsigned track distance (M,) [m] between the
+        new window stamps, and whether that distance is labelled and the new span stays inside the
+        pair's gap-free segment (M,) bool. DatasetError without a stream.
+        """
+        st = self.stream
+        if st is None:
+            raise DatasetError(f"{self.name}: no trace stream to cut the pairs again from")
+        t_prev_ns = self.t_prev_ns if index is None else self.t_prev_ns[np.asarray(index, dtype=np.int64)]
+        w, k = window_traces, step_traces
+        first = np.searchsorted(st.t_ns, t_prev_ns) - w // 2  # the prev window's first trace
+        seg = np.searchsorted(st.segments[:, 0], first, side="right") - 1
+        span = k + w - 1
+        start = first + span / 2.0 - factor * span / 2.0
+        prev, curr, t_prev, t_curr = st.cut(
+            seg, start, np.full(t_prev_ns.size, factor), window_traces=w, step_traces=k, rng=rng
+        )
+        dist, labelled = st.distance_m(t_prev, t_curr)
+        inside = (start >= st.segments[seg, 0]) & (start + factor * span <= st.segments[seg, 1] - 1)
+        return normalise_window(prev), normalise_window(curr), dist, labelled & inside
+
 
 def _processed_segments(sequence, cfg) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
     """The chain of `gpr_preproc.bscan.make_pairs` up to, not including, the along-track Gaussian

@@ -103,6 +103,12 @@ class SaliencyLabelConfig(Config):
         lo=1e-4,
         hi=1.0,
     )
+    speed_factors: tuple[float, ...] = param(
+        (),
+        "odom_error rule: speed factors at which every pair is also cut again from its trace stream (the "
+        "same ground seen that many times faster) and must be read within max_error_m x factor as well; "
+        "empty = only the pair as recorded",
+    )
     folds: int = param(
         2,
         "odom_error rule: cross-fitting folds over the training sequences (by seed, every site in each)",

@@ -8,6 +8,16 @@ when GPR-OdomNet's estimate of the distance between the window stamps is within
 
 Both distances are unsigned: the network cannot see the direction (it comes from the wheel
 encoder), so a wrong sign is not the pair's fault. ``d_true`` is `gpr_odom.dataset`'s label.
+
+A model that outputs its prior, the mean distance, passes that test on every pair whose distance
+happens to lie near the mean, whatever the pair shows. With speed factors ``a`` (``speed_factors``),
+the pair must also be read when cut again from the trace stream with its traces resampled by each
+``a`` (`gpr_odom.dataset.SequencePairs.recut`: the same ground seen ``a`` times faster, true
+distance about ``a d_true``), within ``a max_error_m``::
+
+    salient = all over a in (1, *speed_factors): | d_est(a) - d_true(a) | < a max_error_m
+
+Only a pair whose picture carries the speed passes at every factor.
 ``d_est`` must come from a model that did not train on the pair, or the error says how well
 the model remembers, not how well the pair can be read. Two ways (`gpr_saliency.train`):
 
@@ -45,29 +55,46 @@ def _vector(name: str, x: np.ndarray, n: int | None = None, *, kind: str = "f") 
 
 
 def odom_error_labels(
-    est_m: np.ndarray, true_m: np.ndarray, valid: np.ndarray | None = None, *, max_error_m: float
+    est_m: np.ndarray,
+    true_m: np.ndarray,
+    valid: np.ndarray | None = None,
+    *,
+    max_error_m: float,
+    factors: Sequence[float] = (1.0,),
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The ``odom_error`` rule for N pairs.
+    """The ``odom_error`` rule for N pairs, each as recorded and cut again at F - 1 speed factors.
 
-    est_m (N,) the odometry model's unsigned distance [m], true_m (N,) the signed (or unsigned)
-    true distance [m], valid (N,) bool pairs with a label (default: where both are finite).
-    Returns salient (N,) bool (False where not valid) and error_m (N,) ``d_est - |d_true|``
+    est_m (N,) or (F, N) the odometry model's unsigned distance [m]; true_m of the same shape, the
+    signed (or unsigned) true distance [m]; row f is the pair seen ``factors[f]`` times faster, its
+    tolerance ``factors[f] * max_error_m`` (row 0 the pair as recorded, factor 1); valid (N,) bool
+    pairs with a label (default: where every row of both is finite).
+    Returns salient (N,) bool (False where not valid) and error_m (N,) ``d_est - |d_true|`` of row 0
     (NaN where not valid).
     """
-    true = _vector("true_m", true_m).astype(np.float64)
-    est = _vector("est_m", est_m, true.size).astype(np.float64)
-    finite = np.isfinite(true) & np.isfinite(est)
-    ok = finite if valid is None else _vector("valid", valid, true.size, kind="b").astype(bool)
+    raw_true, raw_est = np.asarray(true_m), np.asarray(est_m)
+    if raw_true.ndim not in (1, 2) or raw_true.dtype.kind not in "iuf":
+        raise SaliencyInputError(f"true_m: expected numbers of shape (N,) or (F, N), got {raw_true.shape}")
+    if raw_est.shape != raw_true.shape or raw_est.dtype.kind not in "iuf":
+        raise SaliencyInputError(f"est_m: expected shape {raw_true.shape} (numbers), got {raw_est.shape}")
+    true = np.atleast_2d(raw_true.astype(np.float64))
+    est = np.atleast_2d(raw_est.astype(np.float64))
+    scale = np.asarray(factors, dtype=np.float64)
+    if scale.shape != (true.shape[0],) or not (scale > 0).all():
+        raise SaliencyInputError(f"odom_error_labels: need {true.shape[0]} factors > 0, got {list(factors)}")
+    n = true.shape[1]
+    finite = (np.isfinite(true) & np.isfinite(est)).all(axis=0)
+    ok = finite if valid is None else _vector("valid", valid, n, kind="b").astype(bool)
     if (ok & ~finite).any():
         raise SaliencyInputError(
             f"odom_error_labels: {int((ok & ~finite).sum())} valid pairs have a non-finite value"
         )
     if not max_error_m > 0:
         raise SaliencyInputError(f"odom_error_labels: max_error_m must be > 0, got {max_error_m}")
-    error = np.full(true.size, np.nan)
-    error[ok] = est[ok] - np.abs(true[ok])
-    salient = np.zeros(true.size, bool)
-    salient[ok] = np.abs(error[ok]) < max_error_m
+    error = np.full(n, np.nan)
+    error[ok] = est[0, ok] - np.abs(true[0, ok])
+    salient = np.zeros(n, bool)
+    within = np.abs(est[:, ok] - np.abs(true[:, ok])) < max_error_m * scale[:, None]
+    salient[ok] = within.all(axis=0)
     return salient, error
 
 

@@ -47,24 +47,66 @@ def odom_validation_mask(n_pairs: int, *, val_fraction: float) -> np.ndarray:
     return np.arange(n_pairs) >= n_pairs - n_val
 
 
-def _estimate(estimator_factory: Callable[[str], Any], sp, sel: np.ndarray) -> np.ndarray:
-    est = np.full(len(sp), np.nan)
+@dataclass(frozen=True, eq=False)
+class PairEstimates:
+    """The odometry model's unsigned distances on one sequence's N pairs, as recorded and cut again.
+
+    ``factors`` (F,) the speed factors, ``factors[0] == 1`` (the pairs as recorded); ``est_m`` (F, N)
+    the estimates and ``true_m`` (F, N) the unsigned true distances [m] of the pairs seen that many
+    times faster (`gpr_odom.dataset.SequencePairs.recut`); NaN where there is no estimate, no label, or
+    the resampled span leaves the pair's segment.
+    """
+
+    factors: tuple[float, ...]
+    est_m: np.ndarray
+    true_m: np.ndarray
+
+
+_CHUNK_PAIRS = 256
+
+
+def _estimate(
+    estimator_factory: Callable[[str], Any],
+    sp,
+    sel: np.ndarray,
+    speed_factors: Sequence[float] = (),
+    rng: np.random.Generator | None = None,
+) -> PairEstimates:
+    from gpr_preproc.config import PreprocConfig
+
+    factors = (1.0, *(float(a) for a in speed_factors))
+    est = np.full((len(factors), len(sp)), np.nan)
+    true = np.full((len(factors), len(sp)), np.nan)
+    true[0] = np.where(sp.labels.valid, np.abs(sp.labels.dist_m), np.nan)
+    estimator = estimator_factory(sp.site)
     if sel.any():
         prev = sp.windows[sp.prev_idx[sel]].astype(np.float32)
         curr = sp.windows[sp.curr_idx[sel]].astype(np.float32)
-        est[sel], _ = estimator_factory(sp.site).estimate_batch(prev, curr)
-    return est
+        est[0, sel], _ = estimator.estimate_batch(prev, curr)
+    step = PreprocConfig().pair_step_traces
+    for row, factor in enumerate(factors[1:], start=1):
+        for idx in np.array_split(np.flatnonzero(sel), max(1, -(-int(sel.sum()) // _CHUNK_PAIRS))):
+            if idx.size == 0:
+                continue
+            prev, curr, dist, ok = sp.recut(
+                factor, window_traces=sp.windows.shape[-1], step_traces=step, rng=rng, index=idx
+            )
+            true[row, idx] = np.where(ok, dist, np.nan)
+            if ok.any():
+                est[row, idx[ok]], _ = estimator.estimate_batch(prev[ok], curr[ok])
+    return PairEstimates(factors=factors, est_m=est, true_m=true)
 
 
 def held_out_estimates(
-    pairs: Sequence, odom_weights: Path | str | None = None
-) -> tuple[list[np.ndarray], dict]:
+    pairs: Sequence, odom_weights: Path | str | None = None, *, speed_factors: Sequence[float] = (), seed: int = 0
+) -> tuple[list[PairEstimates], dict]:
     """The odometry model's unsigned distances on the pairs it did not train on (NaN elsewhere).
 
     ``pairs``: `gpr_odom.dataset.SequencePairs` of the training sequences. A sequence the model's
     manifest lists among its training data contributes its validation part (the model's own
-    split); a sequence it does not list contributes all pairs. Returns one (N,) array per
-    sequence and a description of the source for the manifest.
+    split); a sequence it does not list contributes all pairs. Each pair is also cut again at
+    ``speed_factors`` (noise top-up seeded by ``seed``). Returns one `PairEstimates` per sequence
+    and a description of the source for the manifest.
     """
     from gpr_odom.inference import OdomEstimator
     from gpr_odom.weights import load_weights
@@ -91,14 +133,15 @@ def held_out_estimates(
         return estimators[site]
 
     out = []
-    for sp in pairs:
+    for n, sp in enumerate(pairs):
         if sp.name in trained_on:
             sel = odom_validation_mask(len(sp), val_fraction=float(val_fraction)) & sp.labels.valid
         else:
             sel = sp.labels.valid.copy()
-        out.append(_estimate(estimator, sp, sel))
+        out.append(_estimate(estimator, sp, sel, speed_factors, np.random.default_rng([seed, n])))
     source = {
         "kind": "held_out",
+        "speed_factors": [float(a) for a in speed_factors],
         "odom_model": f"odom:{loaded.sha256[:8]}",
         "odom_weights": str(loaded.path.name),
         "odom_val_fraction": val_fraction,
@@ -113,10 +156,12 @@ def crossfit_estimates(
     folds: int,
     odom_model_cfg=None,
     odom_train_cfg=None,
+    speed_factors: Sequence[float] = (),
     progress: bool = True,
-) -> tuple[list[np.ndarray], dict]:
-    """Out-of-fold odometry distances for every labelled pair: K GPR-OdomNets, each trained (by
-    `gpr_odom.train.train_odomnet`) on the other folds' sequences, predicting its own fold."""
+) -> tuple[list[PairEstimates], dict]:
+    """Out-of-fold odometry distances for every labelled pair, as recorded and cut again at
+    ``speed_factors``: K GPR-OdomNets, each trained (by `gpr_odom.train.train_odomnet`) on the other
+    folds' sequences, predicting its own fold."""
     from gpr_odom.config import ModelConfig, TrainConfig
     from gpr_odom.inference import OdomEstimator
     from gpr_odom.train import assemble, train_odomnet
@@ -126,9 +171,9 @@ def crossfit_estimates(
     tcfg = odom_train_cfg if odom_train_cfg is not None else TrainConfig()
     pcfg = PreprocConfig()
     fold = fold_of_sequences([sp.name for sp in pairs], [sp.site for sp in pairs], folds=folds)
-    out: list[np.ndarray] = [np.full(len(sp), np.nan) for sp in pairs]
+    out: list[PairEstimates | None] = [None] * len(pairs)
     fold_metrics = []
-    for f in range(folds):
+    for f in range(folds):  # every sequence belongs to one fold, so every entry of out is set
         train = [sp for sp, k in zip(pairs, fold, strict=True) if k != f]
         ts = assemble(
             train,
@@ -153,9 +198,11 @@ def crossfit_estimates(
         for i, (sp, k) in enumerate(zip(pairs, fold, strict=True)):
             if k == f:
                 est = OdomEstimator(result.model, result.variance_model[""], site=sp.site)
-                out[i] = _estimate(lambda _site, e=est: e, sp, sp.labels.valid)
+                rng = np.random.default_rng([tcfg.seed, i])
+                out[i] = _estimate(lambda _site, e=est: e, sp, sp.labels.valid, speed_factors, rng)
     source = {
         "kind": "crossfit",
+        "speed_factors": [float(a) for a in speed_factors],
         "folds": folds,
         "odom_train_config": tcfg.to_mapping(),
         "fold_of_sequence": {sp.name: int(k) for sp, k in zip(pairs, fold, strict=True)},
@@ -214,23 +261,32 @@ def validation_sequences(names: Sequence[str], sites: Sequence[str], *, per_site
 
 def build_set(
     pairs: Sequence,
-    est_m: Sequence[np.ndarray],
+    estimates: Sequence[PairEstimates],
     *,
     label_cfg: SaliencyLabelConfig,
     val_per_site: int = 1,
 ) -> SaliencySet:
-    """Label the pairs (rule ``odom_error``) where an estimate exists and split them by sequence."""
-    if len(pairs) != len(est_m):
-        raise LabelError(f"build_set: {len(pairs)} sequences but {len(est_m)} estimate arrays")
+    """Label the pairs (rule ``odom_error`` at the config's speed factors) where every estimate exists
+    and split them by sequence."""
+    if len(pairs) != len(estimates):
+        raise LabelError(f"build_set: {len(pairs)} sequences but {len(estimates)} estimate sets")
+    factors = (1.0, *(float(a) for a in label_cfg.speed_factors))
+    for sp, e in zip(pairs, estimates, strict=True):
+        if tuple(e.factors) != factors:
+            raise LabelError(
+                f"{sp.name}: estimates at speed factors {list(e.factors)}, the labels need {list(factors)}"
+            )
     sites = tuple(sorted({sp.site for sp in pairs}))
     val_names = validation_sequences(
         [sp.name for sp in pairs], [sp.site for sp in pairs], per_site=val_per_site
     )
     windows, prev, curr, lab, err, site, seq, val = [], [], [], [], [], [], [], []
     offset = 0
-    for n, (sp, est) in enumerate(zip(pairs, est_m, strict=True)):
-        use = sp.labels.valid & np.isfinite(est)
-        salient, error = odom_error_labels(est, sp.labels.dist_m, use, max_error_m=label_cfg.max_error_m)
+    for n, (sp, e) in enumerate(zip(pairs, estimates, strict=True)):
+        use = sp.labels.valid & np.isfinite(e.est_m).all(axis=0) & np.isfinite(e.true_m).all(axis=0)
+        salient, error = odom_error_labels(
+            e.est_m, e.true_m, use, max_error_m=label_cfg.max_error_m, factors=factors
+        )
         windows.append(sp.windows)
         prev.append(sp.prev_idx[use] + offset)
         curr.append(sp.curr_idx[use] + offset)

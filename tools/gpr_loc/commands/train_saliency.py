@@ -82,6 +82,15 @@ def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
         help=f"salient when the odometry error is below M metres (default {lab.max_error_m:g})",
     )
     p.add_argument(
+        "--speed-factors",
+        type=float,
+        nargs="*",
+        default=list(lab.speed_factors),
+        metavar="A",
+        help="also demand the right distance from every pair cut again at these speed factors, within "
+        "A x --max-error (default: " + (" ".join(f"{a:g}" for a in lab.speed_factors) or "none") + ")",
+    )
+    p.add_argument(
         "--data",
         type=Path,
         nargs="+",
@@ -174,35 +183,53 @@ def reflector_labels(folders: list[Path], pairs: list, *, min_snr: float) -> lis
     return out
 
 
-def save_estimates(path: Path, pairs: list, est: list[np.ndarray], source: dict) -> None:
-    """The label source's odometry estimates, one (N,) array per sequence by name, and its description."""
+def save_estimates(path: Path, pairs: list, est: list, source: dict) -> None:
+    """The label source's `gpr_saliency.train.PairEstimates`, (F, N) arrays per sequence by name, and its
+    description (which names the speed factors)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(
-        path,
-        source=np.array(json.dumps(source)),
-        **{f"est/{sp.name}": e for sp, e in zip(pairs, est, strict=True)},
-    )
+    arrays = {}
+    for sp, e in zip(pairs, est, strict=True):
+        arrays[f"est/{sp.name}"], arrays[f"true/{sp.name}"] = e.est_m, e.true_m
+    np.savez(path, source=np.array(json.dumps(source)), **arrays)
 
 
-def load_estimates(path: Path, pairs: list, *, kind: str) -> tuple[list[np.ndarray], dict] | None:
-    """Estimates stored by `save_estimates` for these sequences and this label source, or None (file absent).
-
-    A file for other sequences, another source or other pair counts is a LabelError.
+def load_estimates(
+    path: Path, pairs: list, *, kind: str, speed_factors: tuple[float, ...]
+) -> tuple[list, dict] | None:
+    """Estimates stored by `save_estimates` for these sequences, this label source and these speed factors,
+    or None (file absent). A file for other sequences, another source, other factors or other pair
+    counts is a LabelError.
     """
     from gpr_saliency.errors import LabelError
+    from gpr_saliency.train import PairEstimates
 
     if not path.is_file():
         return None
+    factors = (1.0, *speed_factors)
     with np.load(path, allow_pickle=False) as doc:
         source = json.loads(str(doc["source"]))
         if source.get("kind") != kind:
             raise LabelError(f"{path}: holds {source.get('kind')!r} estimates, not {kind!r}")
+        stored = (1.0, *source.get("speed_factors", ()))
+        if stored != factors:
+            raise LabelError(
+                f"{path}: holds estimates at speed factors {list(stored)}, not {list(factors)} "
+                "(name another --estimates file)"
+            )
         out = []
         for sp in pairs:
             key = f"est/{sp.name}"
-            if key not in doc.files or doc[key].shape != (len(sp),):
+            if key not in doc.files or doc[key].shape[-1:] != (len(sp),):
                 raise LabelError(f"{path}: no estimates of {len(sp)} pairs for {sp.name}")
-            out.append(doc[key].astype(np.float64))
+            est = np.atleast_2d(doc[key].astype(np.float64))
+            if f"true/{sp.name}" in doc.files:
+                true = doc[f"true/{sp.name}"].astype(np.float64)
+            else:  # written before the speed factors: the pairs as recorded only
+                true = np.where(sp.labels.valid, np.abs(sp.labels.dist_m), np.nan)[None, :]
+            if est.shape != (len(factors), len(sp)) or true.shape != est.shape:
+                want = (len(factors), len(sp))
+                raise LabelError(f"{path}: estimates of {sp.name} have shape {est.shape}, not {want}")
+            out.append(PairEstimates(factors=factors, est_m=est, true_m=true))
     return out, source
 
 
@@ -245,14 +272,20 @@ def _train(args: argparse.Namespace) -> int:
         num_threads=args.threads,
         device=args.device,
     )
-    lcfg = SaliencyLabelConfig(max_error_m=args.max_error, folds=args.folds)
+    lcfg = SaliencyLabelConfig(
+        max_error_m=args.max_error, folds=args.folds, speed_factors=tuple(args.speed_factors)
+    )
     progress = not args.no_progress
     t0 = time.monotonic()
     folders, seeds = split_folders(args, "train")
     pairs = load_pairs(folders, progress=progress)
     t_pairs = time.monotonic()
     print(f"{len(folders)} sequences, {sum(len(sp) for sp in pairs)} pairs built in {t_pairs - t0:.0f} s")
-    cached = load_estimates(args.estimates, pairs, kind=tcfg.labels) if args.estimates is not None else None
+    cached = (
+        load_estimates(args.estimates, pairs, kind=tcfg.labels, speed_factors=lcfg.speed_factors)
+        if args.estimates is not None
+        else None
+    )
     if cached is not None:
         est, source = cached
         print(f"odometry estimates from {args.estimates}")
@@ -263,16 +296,22 @@ def _train(args: argparse.Namespace) -> int:
             device=tcfg.device,
             seed=tcfg.seed,
         )
-        est, source = crossfit_estimates(pairs, folds=lcfg.folds, odom_train_cfg=odom_tcfg, progress=progress)
+        est, source = crossfit_estimates(
+            pairs, folds=lcfg.folds, odom_train_cfg=odom_tcfg, speed_factors=lcfg.speed_factors, progress=progress
+        )
     else:
-        est, source = held_out_estimates(pairs, args.odom_weights)
+        est, source = held_out_estimates(
+            pairs, args.odom_weights, speed_factors=lcfg.speed_factors, seed=tcfg.seed
+        )
     if args.estimates is not None and cached is None:
         save_estimates(args.estimates, pairs, est, source)
         print(f"wrote the odometry estimates to {args.estimates}")
     data = build_set(pairs, est, label_cfg=lcfg, val_per_site=tcfg.val_sequences_per_site)
     balance = data.balance()
     print(
-        f"labels ({source['kind']}, salient when |odometry error| < {lcfg.max_error_m * 100:g} cm): "
+        f"labels ({source['kind']}, salient when |odometry error| < {lcfg.max_error_m * 100:g} cm"
+        + "".join(f", and < {a * lcfg.max_error_m * 100:g} cm at {a:g}x" for a in lcfg.speed_factors)
+        + "): "
         f"{len(data)} pairs, {int(data.is_val.sum())} on validation sequences; estimates in "
         f"{time.monotonic() - t_pairs:.0f} s"
     )
@@ -287,7 +326,10 @@ def _train(args: argparse.Namespace) -> int:
     comparison = None
     refl = reflector_labels(folders, pairs, min_snr=lcfg.min_reflector_snr)
     if refl is not None:  # the same pairs, in build_set's order
-        used = [r[sp.labels.valid & np.isfinite(e)] for r, sp, e in zip(refl, pairs, est, strict=True)]
+        used = [
+            r[sp.labels.valid & np.isfinite(e.est_m).all(axis=0) & np.isfinite(e.true_m).all(axis=0)]
+            for r, sp, e in zip(refl, pairs, est, strict=True)
+        ]
         refl_labels = np.concatenate(used)
         refl_balance = class_balance(refl_labels, data.site_names())
         agreement = float(np.mean(refl_labels == data.salient))
