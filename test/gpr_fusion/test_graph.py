@@ -187,8 +187,10 @@ def test_the_wheel_scale_calibrated_against_noisy_gpr_removes_the_wheels_radius_
     motion = synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.0), (57.0, 0.0, 0.05)])
     results = {}
     for scale_state in (True, False):
-        # GPR's scale is exact here: no shared GPR scale error to leave room for
-        estimator = FusionEstimator(FusionConfig(wheel_scale_state=scale_state, wheel_scale_gpr_bias_sigma=0.0))
+        # GPR's scale is exact here: no shared GPR scale error to leave room for; a prior wide enough for the
+        # 4 % error to be learnt within the run's first seconds
+        estimator = FusionEstimator(FusionConfig(wheel_scale_state=scale_state, wheel_scale_gpr_bias_sigma=0.0,
+                                                 wheel_scale_prior_sigma=0.05))
         hook, _ = _gpr_schedule(synth, motion, estimator, every_s=0.5, window_s=0.5, delay_s=0.5, sigma=0.1,
                                 noise_mps=0.1)
         # a trusted wheel (its 0.01 m/s floor per keyframe) reading 4 % short: no GPR factor outvotes it

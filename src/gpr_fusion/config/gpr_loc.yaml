@@ -187,12 +187,12 @@ gpr_fusion:
     wheel_lateral_sigma_mps: 0.05
     # non-holonomic sigma of the vertical body velocity [m/s]; range 1e-06..10.0; default 0.05
     wheel_vertical_sigma_mps: 0.05
-    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR s stays 1. Worth it only with GPR whose scale bias is below the wheel's (about 1 %) and per-pair noise at most ~5 cm: off by default; default false
-    wheel_scale_state: false
-    # prior sigma of the wheel scale s (mean 1); range 1e-06..1.0; default 0.05
-    wheel_scale_prior_sigma: 0.05
-    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; compare odometry_bias_pct of gpr-loc evaluate): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them; 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.02
-    wheel_scale_gpr_bias_sigma: 0.02
+    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1; default true
+    wheel_scale_state: true
+    # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (bench/bench_scale_priors.py measures 0.031 on the training split); range 1e-06..1.0; default 0.03
+    wheel_scale_prior_sigma: 0.03
+    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; bench/bench_scale_priors.py measures 0.031 on GPR-OdomNet's validation sequences): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.03
+    wheel_scale_gpr_bias_sigma: 0.03
     # random-walk density of the wheel scale s [1/sqrt(s)]; range 0.0..1.0; default 0.0001
     wheel_scale_random_walk: 0.0001
     # GPR windows where the wheel's mean speed is below this carry no scale information [m/s]; range 0.0..10.0; default 0.1

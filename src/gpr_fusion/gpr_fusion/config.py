@@ -115,15 +115,18 @@ class FusionConfig(Config):
     wheel_vertical_sigma_mps: float = param(0.05, "non-holonomic sigma of the vertical body velocity",
                                             unit="m/s", lo=1e-6, hi=10.0)
     wheel_scale_state: bool = param(
-        False, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
-        "use s x wheel speed (see wheel_scale.py); without GPR s stays 1. Worth it only with GPR whose scale bias "
-        "is below the wheel's (about 1 %) and per-pair noise at most ~5 cm: off by default",
+        True, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
+        "use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1",
     )
-    wheel_scale_prior_sigma: float = param(0.05, "prior sigma of the wheel scale s (mean 1)", lo=1e-6, hi=1.0)
+    wheel_scale_prior_sigma: float = param(
+        0.03, "prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs "
+        "(bench/bench_scale_priors.py measures 0.031 on the training split)", lo=1e-6, hi=1.0,
+    )
     wheel_scale_gpr_bias_sigma: float = param(
-        0.02, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; compare "
-        "odometry_bias_pct of gpr-loc evaluate): however many GPR speeds agree, s moves only prior_sigma^2 / "
-        "(prior_sigma^2 + this^2) of the way to them; 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
+        0.03, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; "
+        "bench/bench_scale_priors.py measures 0.031 on GPR-OdomNet's validation sequences): however many GPR "
+        "speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the "
+        "defaults); 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
     )
     wheel_scale_random_walk: float = param(
         1e-4, "random-walk density of the wheel scale s", unit="1/sqrt(s)", lo=0.0, hi=1.0
