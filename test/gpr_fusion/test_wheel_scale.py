@@ -82,3 +82,15 @@ def test_one_gpr_speed_splits_its_innovation_between_the_wheel_scale_and_gprs_ow
     assert f.scale == pytest.approx(1.0 + p_s * h / s_var * 0.02)
     assert f.gpr_bias == pytest.approx(p_b * h / s_var * 0.02)
     assert f.variance == pytest.approx(p_s - (p_s * h) ** 2 / s_var)
+
+
+def test_a_gpr_speed_stamped_at_one_instant_is_compared_with_the_wheel_speed_interpolated_there():
+    f = _filter()
+    for j in range(11):  # 10 Hz, speed rising 0.4 -> 0.6 m/s over 1 s
+        f.add_wheel(T0_NS + j * S_NS // 10, 0.4 + 0.02 * j)
+    assert f.wheel_mean_mps(T0_NS + 250_000_000, T0_NS + 250_000_000) == pytest.approx(0.45)
+    assert f.wheel_mean_mps(T0_NS + 300_000_000, T0_NS + 300_000_000) == pytest.approx(0.46)
+    assert f.wheel_mean_mps(T0_NS + 2 * S_NS, T0_NS + 2 * S_NS) is None  # after the history
+    assert f.add_gpr(T0_NS + 250_000_000, T0_NS + 250_000_000, 0.45 * 1.02, 0.01**2)
+    p0, h = 0.05**2, 0.45
+    assert f.scale == pytest.approx(1.0 + p0 * h / (h * h * p0 + 0.01**2) * (0.45 * 1.02 - 0.45))

@@ -12,7 +12,8 @@ The node graph during a replay, as seen from the fusion node:
   ROS timer fires once ROS time (the last ``/clock``) reaches its next deadline, then the
   deadline moves to the next multiple of the period, and `tick` gets the ROS time;
 - a GPR velocity goes to `add_gpr` at its arrival time (`GprObservations.arrival_ns`, bag
-  time), after the bag messages stamped at or before it;
+  time), after the bag messages stamped at or before it, as a zero-length window at its midpoint
+  stamp: the message carries nothing else;
 - every update whose stamp is newer than the last published one becomes one ``/odometry``.
 
 `run_fusion` plays this and returns the published (causal) trajectory and the smoothed
@@ -136,7 +137,7 @@ def run_fusion(
     period_ns = int(round(cfg.fusion_timer_period_s * 1e9))
     accel, gyro = streams.accel_mps2, streams.gyro_radps
     wheel_v, wheel_var = streams.wheel_v_mps.tolist(), streams.wheel_var_m2ps2.tolist()
-    g_start, g_end = gpr.t_start_ns.tolist(), gpr.t_end_ns.tolist()
+    g_mid = ((gpr.t_start_ns + gpr.t_end_ns) // 2).tolist()
     g_v, g_var = gpr.v_fwd_mps.tolist(), gpr.variance_m2ps2.tolist()
     out_t: list[int] = []
     out_p: list[np.ndarray] = []
@@ -168,7 +169,7 @@ def run_fusion(
         elif kind == _WHEEL:
             est.add_wheel(t, wheel_v[i], wheel_var[i])
         elif kind == _GPR:
-            est.add_gpr(g_start[i], g_end[i], g_v[i], g_var[i])
+            est.add_gpr(g_mid[i], g_mid[i], g_v[i], g_var[i])
     wall_s = time.perf_counter() - wall0
     n = len(out_t)
     return FusionRun(

@@ -81,10 +81,20 @@ class WheelScaleFilter:
             self._wheel_v.popleft()
 
     def wheel_mean_mps(self, t_start_ns: int, t_end_ns: int) -> float | None:
-        """Mean wheel speed of the samples in (t_start, t_end], None when the history holds none."""
+        """Mean wheel speed of the samples in (t_start, t_end]; for a zero-length window (a GPR message
+        carries only its midpoint stamp) the wheel speed linearly interpolated at that instant, which for
+        a speed changing linearly over the GPR pair's window equals the window's mean. None when the
+        history does not cover the window."""
         stamps = self._wheel_t
         if not stamps or stamps[0] > t_start_ns or stamps[-1] < t_end_ns:
             return None
+        if t_end_ns == t_start_ns:
+            hi = bisect.bisect_left(stamps, t_end_ns)
+            if stamps[hi] == t_end_ns or hi == 0:
+                return self._wheel_v[hi]
+            t0, t1 = stamps[hi - 1], stamps[hi]
+            v0, v1 = self._wheel_v[hi - 1], self._wheel_v[hi]
+            return v0 + (v1 - v0) * (t_end_ns - t0) / (t1 - t0)
         lo = bisect.bisect_right(stamps, t_start_ns)
         hi = bisect.bisect_right(stamps, t_end_ns)
         if hi <= lo:
