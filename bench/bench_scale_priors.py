@@ -6,17 +6,17 @@ Run (from the repository root): ``python bench/bench_scale_priors.py [--weights 
 error b per run. How far it moves s is set by two priors (`FusionConfig`):
 
 - ``wheel_scale_prior_sigma``: the spread of the wheel's own scale error over runs. Measured here as
-  the RMS over every training-split sequence of the wheel's per-sequence scale bias (sum of its
-  displacements over the labelled pairs / sum of the total-station distances - 1), which holds its
-  radius error and its slips.
+  the RMS over every training-split sequence of the wheel's per-sequence scale bias over its labelled
+  pairs (`gpr_odom.metrics`: the sum of its displacements over the sum of the total-station distances,
+  less 1), which holds its radius error and its slips.
 - ``wheel_scale_gpr_bias_sigma``: the spread of GPR's per-sequence scale bias. Measured as the RMS
   over GPR-OdomNet's validation sequences (its manifest's ``validation_sequences``: whole sequences its
   training never saw) of its per-sequence bias on the pairs the HVS gate keeps. The model's per-site
   scale is calibrated on those sequences' pairs, which pulls each site's mean towards zero but leaves
-  their spread; with two sequences per site the figure is rough.
+  their spread; with two sequences per site the figure is rough. (Signs from the wheel, as the node's.)
 
 With both equal, s settles halfway between the wheel and GPR (share sigma_s^2 / (sigma_s^2 + sigma_b^2)
-= 0.5): the fused scale error is the mean of two independent ones, smaller than either on average.
+= 0.5): the mean of two independent scale errors of equal spread has 1/sqrt(2) of it.
 Labels come from the four CSVs alone (`gpr_odom.dataset`), so this runs on real CMU-GPR folders too
 (``--data``: the folders whose wheel bias to measure).
 """
@@ -32,8 +32,16 @@ import numpy as np
 
 
 def scale_bias_pct(est_m: np.ndarray, true_m: np.ndarray, mask: np.ndarray) -> float:
-    """Sum |est| / sum |true| - 1 over ``mask`` (N,), in %."""
-    return 100.0 * (np.abs(est_m[mask]).sum() / np.abs(true_m[mask]).sum() - 1.0)
+    """One sequence's scale bias [%] over the pairs ``mask`` (N,) (`gpr_odom.metrics`)."""
+    from gpr_odom.metrics import displacement_metrics
+
+    names = np.full(true_m.size, "run", dtype=object)
+    return 100.0 * displacement_metrics(est_m, true_m, names, mask=mask).bias_by_sequence["run"]
+
+
+def share(prior_sigma: float, gpr_bias_sigma: float) -> float:
+    """How far s moves towards agreeing GPR speeds: sigma_s^2 / (sigma_s^2 + sigma_b^2)."""
+    return prior_sigma**2 / (prior_sigma**2 + gpr_bias_sigma**2)
 
 
 def _rms(x: list[float]) -> float:
@@ -52,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     from gpr_fusion.config import FusionConfig
     from gpr_odom.dataset import find_sequence_folders, load_pairs
     from gpr_odom.inference import OdomEstimator
+    from gpr_odom.velocity import direction_from_displacement
     from gpr_odom.weights import load_weights
     from gpr_saliency.inference import SaliencyGate
     from gpr_sim.benchmark import load_benchmark
@@ -83,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
         if sp.name in val_names:
             prev = sp.windows[sp.prev_idx].astype(np.float32)
             curr = sp.windows[sp.curr_idx].astype(np.float32)
-            est, _ = OdomEstimator.from_file(args.weights, site=sp.site, num_threads=1).estimate_batch(prev, curr)
+            dist, _ = OdomEstimator.from_file(args.weights, site=sp.site, num_threads=1).estimate_batch(prev, curr)
+            est = direction_from_displacement(np.nan_to_num(sp.labels.wheel_m)) * dist
             kept = v & (gate.scores(prev, curr) >= gate.threshold)
             g = scale_bias_pct(est, sp.labels.dist_m, kept)
             gpr.setdefault(sp.site, []).append(g)
@@ -100,10 +110,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'overall':8s} {100 * sw:10.2f} {len(all_w):4d} {100 * sg:13.2f} {len(all_g):4d}")
     d = FusionConfig()
     print(f"\nmeasured: wheel_scale_prior_sigma {sw:.3f}, wheel_scale_gpr_bias_sigma {sg:.3f}; s moves "
-          f"{sw**2 / (sw**2 + sg**2):.2f} of the way to GPR")
-    print(f"defaults: wheel_scale_prior_sigma {d.wheel_scale_prior_sigma:g}, wheel_scale_gpr_bias_sigma "
-          f"{d.wheel_scale_gpr_bias_sigma:g}; share "
-          f"{d.wheel_scale_prior_sigma**2 / (d.wheel_scale_prior_sigma**2 + d.wheel_scale_gpr_bias_sigma**2):.2f}")
+          f"{share(sw, sg):.2f} of the way to GPR")
+    ds, db = d.wheel_scale_prior_sigma, d.wheel_scale_gpr_bias_sigma
+    print(f"defaults: wheel_scale_prior_sigma {ds:g}, wheel_scale_gpr_bias_sigma {db:g}; share {share(ds, db):.2f}")
     print(json.dumps({"wheel_scale_prior_sigma": round(sw, 4), "wheel_scale_gpr_bias_sigma": round(sg, 4)}))
     return 0
 

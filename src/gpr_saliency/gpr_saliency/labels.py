@@ -18,6 +18,7 @@ distance about ``a d_true``), within ``a max_error_m``::
     salient = all over a in (1, *speed_factors): | d_est(a) - d_true(a) | < a max_error_m
 
 Only a pair whose picture carries the speed passes at every factor.
+
 ``d_est`` must come from a model that did not train on the pair, or the error says how well
 the model remembers, not how well the pair can be read. Two ways (`gpr_saliency.train`):
 

@@ -61,6 +61,11 @@ class PairEstimates:
     est_m: np.ndarray
     true_m: np.ndarray
 
+    @property
+    def complete(self) -> np.ndarray:
+        """(N,) bool: the pairs with an estimate and a true distance at every factor."""
+        return np.isfinite(self.est_m).all(axis=0) & np.isfinite(self.true_m).all(axis=0)
+
 
 _CHUNK_PAIRS = 256
 
@@ -283,7 +288,7 @@ def build_set(
     windows, prev, curr, lab, err, site, seq, val = [], [], [], [], [], [], [], []
     offset = 0
     for n, (sp, e) in enumerate(zip(pairs, estimates, strict=True)):
-        use = sp.labels.valid & np.isfinite(e.est_m).all(axis=0) & np.isfinite(e.true_m).all(axis=0)
+        use = sp.labels.valid & e.complete
         salient, error = odom_error_labels(
             e.est_m, e.true_m, use, max_error_m=label_cfg.max_error_m, factors=factors
         )

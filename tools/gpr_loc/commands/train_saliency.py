@@ -326,10 +326,7 @@ def _train(args: argparse.Namespace) -> int:
     comparison = None
     refl = reflector_labels(folders, pairs, min_snr=lcfg.min_reflector_snr)
     if refl is not None:  # the same pairs, in build_set's order
-        used = [
-            r[sp.labels.valid & np.isfinite(e.est_m).all(axis=0) & np.isfinite(e.true_m).all(axis=0)]
-            for r, sp, e in zip(refl, pairs, est, strict=True)
-        ]
+        used = [r[sp.labels.valid & e.complete] for r, sp, e in zip(refl, pairs, est, strict=True)]
         refl_labels = np.concatenate(used)
         refl_balance = class_balance(refl_labels, data.site_names())
         agreement = float(np.mean(refl_labels == data.salient))
