@@ -283,7 +283,6 @@ def evaluate(split: list[TestSequence], est_by_seq: dict[str, np.ndarray], thres
     for site in SITES:
         mine = [q for q in split if q.site == site]
         moving = [q.ok & (q.true > MOVING_M) for q in mine]
-
         true, kept, snr = (_pooled([getattr(q, k) for q in mine], moving) for k in ("true", "kept", "snr"))
         est = _pooled([est_by_seq[q.name] for q in mine], moving)
         top = snr >= np.nanquantile(snr, 0.75) if np.isfinite(snr).any() else np.zeros_like(kept)

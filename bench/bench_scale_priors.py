@@ -75,8 +75,7 @@ def main(argv: list[str] | None = None) -> int:
             folders.append(folder if folder.is_dir() else simulate_to(args.data_dir, entry.config()))
     manifest = load_weights(args.weights).manifest
     val_names = set(manifest.get("data", {}).get("validation_sequences") or [])
-    by_name = {f.name: f for f in folders}
-    missing = sorted(val_names - set(by_name))
+    missing = sorted(val_names - {f.name for f in folders})
     if missing:
         sys.exit(f"{missing[0]}: a validation sequence of the GPR-OdomNet weights is not among the folders")
     gate = SaliencyGate.from_file(args.gate, variant="hvs")

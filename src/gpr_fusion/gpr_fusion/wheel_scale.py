@@ -4,7 +4,7 @@ The encoder's dominant error is its wheel-radius scale, constant for long stretc
 its 10 Hz wheel factors treat their error as white noise, so any number of them agree on the
 wrong scale and outweigh every GPR factor (2.5 Hz, ~10x larger sigma) by orders of magnitude. This
 filter estimates s = true forward speed / wheel reading from each GPR observation and the wheel's
-mean speed over the same window:
+mean speed over the same window (at its instant, for a GPR speed stamped at one):
 
     v_gpr = (s + b) * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
 
@@ -90,7 +90,7 @@ class WheelScaleFilter:
             return None
         if t_end_ns == t_start_ns:
             hi = bisect.bisect_left(stamps, t_end_ns)
-            if stamps[hi] == t_end_ns or hi == 0:
+            if stamps[hi] == t_end_ns:  # hi > 0 otherwise: stamps[0] <= t_end_ns
                 return self._wheel_v[hi]
             t0, t1 = stamps[hi - 1], stamps[hi]
             v0, v1 = self._wheel_v[hi - 1], self._wheel_v[hi]
