@@ -168,7 +168,24 @@ def test_make_pairs_rejects_arrays_of_the_wrong_shape_or_type(make_sequence):
 
 
 def test_in_the_chain_zero_time_puts_every_airwave_peak_at_the_configured_sample(make_sequence):
-    cfg = PreprocConfig(sec_enabled=False, wavelet_enabled=False, gauss_enabled=False, zero_time_sample=12)
+    cfg = PreprocConfig(sec_enabled=False, wavelet_enabled=False, gauss_enabled=False, zero_time_sample=12,
+                        zero_time_mode="trace", zero_time_pick="abs_peak")
     _, counts = make_sequence(30)  # airwave at 6 ns = sample 30
     out = preprocess_traces(counts, cfg)
     np.testing.assert_array_equal(np.argmax(np.abs(out[:, :60]), axis=1), 12)
+
+
+def test_segment_zero_time_moves_every_trace_of_a_segment_by_one_shift(make_sequence):
+    cfg = PreprocConfig(sec_enabled=False, wavelet_enabled=False, gauss_enabled=False, zero_time_sample=12)
+    assert (cfg.zero_time_mode, cfg.zero_time_pick) == ("segment", "first_positive")  # the shipped defaults
+    _, counts = make_sequence(40)
+    linear = chain.front_linear(counts, cfg)
+    jittered = linear.copy()
+    jittered[5] = np.roll(linear[5], 1)  # one trace a sample late: trace mode would realign it, segment mode keeps it
+    out = chain.front_chain(counts, cfg)
+    shift = chain.segment_shift(linear, cfg)
+    np.testing.assert_allclose(out[:, 40:150], linear[:, 40 - shift : 150 - shift])
+    mean_peak = filters.first_lobe_sample(out[: cfg.zero_time_hold_traces].mean(axis=0), polarity=1)
+    assert mean_peak == 12
+    np.testing.assert_allclose(chain.zero_time(jittered, cfg, shift=shift)[5, 40:150],
+                               np.roll(linear[5], 1)[40 - shift : 150 - shift])

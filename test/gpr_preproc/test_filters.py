@@ -106,6 +106,18 @@ def test_zero_time_puts_the_airwave_peak_at_the_configured_sample(target):
     np.testing.assert_array_equal(np.argmax(np.abs(out[:, :100]), axis=1), target)
 
 
+def test_a_signed_pick_takes_the_first_lobe_of_its_sign_where_the_largest_one_would_jump():
+    n = np.arange(201)
+    air = np.exp(-(((n - 20) / 2.0) ** 2))  # the air wave's positive lobe at 20 ...
+    for ground in (0.95, 1.05):  # ... and a negative ground-wave lobe 5 samples later, a little smaller or larger
+        x = air - ground * np.exp(-(((n - 25) / 2.0) ** 2))
+        assert filters.first_lobe_sample(x, polarity=1) == 20
+        assert filters.first_lobe_sample(x, polarity=-1) == 25
+    unsigned = [int(filters.airwave_peak_sample(air - g * np.roll(air, 5))) for g in (0.95, 1.05)]
+    assert unsigned == [20, 25]  # the largest |x| jumps a lobe
+    assert filters.first_lobe_sample(np.zeros(201), polarity=1) == 0
+
+
 def test_zero_time_shifts_the_whole_trace_rigidly_and_zero_fills():
     x = _airwave_trace(40)
     out = filters.zero_time(x, target_sample=10)

@@ -43,6 +43,14 @@ CONFIGS = {
     ),
     "no_along_track_filters": PreprocConfig(window_traces=16, pair_step_traces=16, gauss_enabled=False),
     "nsh_h_preset": PreprocConfig.for_site("nsh_h", window_traces=10, pair_step_traces=3),
+    "segment_zero_time": PreprocConfig(
+        window_traces=16, pair_step_traces=4, zero_time_mode="segment", zero_time_traces=12,
+        zero_time_pick="first_negative", zero_time_sample=0,
+    ),
+    "segment_zero_time_with_background": PreprocConfig(
+        window_traces=16, pair_step_traces=4, zero_time_mode="segment", zero_time_traces=16,
+        background_enabled=True, background_traces=5,
+    ),
 }
 
 
@@ -54,8 +62,10 @@ def test_streaming_equals_batch_on_a_synthetic_bscan_with_hyperbolas_noise_and_g
     _assert_same_pairs(_stream(cfg, t, counts), batch)
 
 
-def test_segments_shorter_than_the_filter_radius_still_match_batch(make_sequence):
-    cfg = PreprocConfig(window_traces=2, pair_step_traces=1, background_enabled=True, background_traces=31)
+@pytest.mark.parametrize("mode", ["trace", "segment"])
+def test_segments_shorter_than_the_filter_radius_still_match_batch(make_sequence, mode):
+    cfg = PreprocConfig(window_traces=2, pair_step_traces=1, background_enabled=True, background_traces=31,
+                        zero_time_mode=mode, zero_time_traces=2)
     t, counts = make_sequence(40, seed=2, gaps=(3, 6, 20))  # segments of 3, 3, 14, 20 traces
     batch = make_pairs(t, counts, cfg)
     assert [sum(p.segment == s for p in batch) for s in range(4)] == [1, 1, 12, 18]
@@ -231,6 +241,7 @@ def test_streaming_equals_batch_on_a_generated_sequence(tmp_path, site):
 
     seq = read_sequence(simulate_to(tmp_path, SimConfig(site=site, seed=901, duration_s=30.0)))
     cfg = PreprocConfig.for_site(site)
+    assert cfg.zero_time_mode == "segment"  # the shipped default; trace mode is covered above
     batch = make_pairs(seq.gpr.t_ns, seq.gpr.counts, cfg)
     proc = StreamingPreprocessor(cfg)
     stream = [p for t, c in zip(seq.gpr.t_ns.tolist(), seq.gpr.counts, strict=True) for p in proc.push(t, c)]

@@ -18,12 +18,15 @@ from gpr_sim.config import SimConfig
 from gpr_sim.errors import BenchmarkError
 
 BENCHMARK_PATH = Path(__file__).with_name("benchmark.yaml")
-SPLITS = ("train", "test")
+SPLITS = ("train", "val", "test")
+"""train: what models learn from; val: what every choice is made on; test: only reported."""
+HELD_OUT_SPLITS = ("val", "test")
 MIN_TRAIN_S_PER_SITE = 900.0
 MIN_TEST_SEQUENCES = 3
+"""Per site and held-out split (val, test)."""
 MIN_TEST_DURATION_S = 150.0
 MIN_TEST_TRAVEL_M = 60.0
-"""Travel each test sequence must cover; guaranteed by the trajectory's pace keeper (tested)."""
+"""Travel each validation and test sequence must cover; guaranteed by the trajectory's pace keeper (tested)."""
 
 
 @dataclass(frozen=True)
@@ -94,14 +97,15 @@ def parse_benchmark(data: Any, *, source: str = "benchmark") -> Benchmark:
         if train_s < MIN_TRAIN_S_PER_SITE:
             need = f"need >= {MIN_TRAIN_S_PER_SITE:.0f} s"
             raise BenchmarkError(f"{source}: sites.{site}.train: {train_s:.0f} s, {need}")
-        tests = [s for s in sequences if s.site == site and s.split == "test"]
-        if len(tests) < MIN_TEST_SEQUENCES:
-            need = f"need >= {MIN_TEST_SEQUENCES}"
-            raise BenchmarkError(f"{source}: sites.{site}.test: {len(tests)} sequences, {need}")
-        for s in tests:
-            if s.duration_s < MIN_TEST_DURATION_S:
-                where = f"{source}: sites.{site}.test seed {s.seed}"
-                raise BenchmarkError(f"{where}: {s.duration_s:.0f} s, need >= {MIN_TEST_DURATION_S:.0f} s")
+        for split in HELD_OUT_SPLITS:
+            held = [s for s in sequences if s.site == site and s.split == split]
+            if len(held) < MIN_TEST_SEQUENCES:
+                need = f"need >= {MIN_TEST_SEQUENCES}"
+                raise BenchmarkError(f"{source}: sites.{site}.{split}: {len(held)} sequences, {need}")
+            for s in held:
+                if s.duration_s < MIN_TEST_DURATION_S:
+                    where = f"{source}: sites.{site}.{split} seed {s.seed}"
+                    raise BenchmarkError(f"{where}: {s.duration_s:.0f} s, need >= {MIN_TEST_DURATION_S:.0f} s")
     return Benchmark(1, tuple(sequences))
 
 

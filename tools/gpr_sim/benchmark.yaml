@@ -6,12 +6,15 @@
 #
 # Rules, checked whenever the file is loaded (gpr_sim.benchmark.load_benchmark):
 #   - per site, the train sequences add up to at least 900 s (15 min);
-#   - per site, at least 3 test sequences, each at least 150 s long (the trajectory design
-#     keeps the cart moving so that 150 s always cover more than 60 m; a test checks it);
-#   - a (site, seed) pair appears only once, so train and test never share a subsurface.
+#   - per site, at least 3 validation and 3 test sequences, each at least 150 s long (the
+#     trajectory design keeps the cart moving so that 150 s always cover more than 60 m; a
+#     test checks it);
+#   - a (site, seed) pair appears only once, so no two splits share a subsurface.
+# The protocol: models train on `train`; every choice of recipe, architecture, threshold, prior
+# or label rule is made on `val`; `test` is only reported (`gpr-loc evaluate --split val|test`).
 # The training split is many short sequences (12 x 80 s per site) rather than a few long ones:
 # every seed is a new subsurface, and an odometry network needs many to generalise to unseen ones.
-# The whole benchmark (4500 s of data) generates in well under 2 minutes on one core.
+# The whole benchmark (6120 s of data) generates in well under 2 minutes on one core.
 version: 1
 sites:
   gates_g:
@@ -28,6 +31,10 @@ sites:
       - {seed: 110, duration_s: 80}
       - {seed: 111, duration_s: 80}
       - {seed: 112, duration_s: 80}
+    val:
+      - {seed: 801, duration_s: 180}
+      - {seed: 802, duration_s: 180}
+      - {seed: 803, duration_s: 180}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
@@ -46,6 +53,10 @@ sites:
       - {seed: 110, duration_s: 80}
       - {seed: 111, duration_s: 80}
       - {seed: 112, duration_s: 80}
+    val:
+      - {seed: 801, duration_s: 180}
+      - {seed: 802, duration_s: 180}
+      - {seed: 803, duration_s: 180}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
@@ -64,6 +75,10 @@ sites:
       - {seed: 110, duration_s: 80}
       - {seed: 111, duration_s: 80}
       - {seed: 112, duration_s: 80}
+    val:
+      - {seed: 801, duration_s: 180}
+      - {seed: 802, duration_s: 180}
+      - {seed: 803, duration_s: 180}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}

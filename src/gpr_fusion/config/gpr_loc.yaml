@@ -45,9 +45,15 @@ gpr_preproc:
     fir_high_mhz: 850.0
     # window of the FIR design (scipy.signal.firwin); one of triang|hamming|hann|blackman|boxcar; default triang
     fir_window: triang
-    # shift each trace so its first airwave peak lands on zero_time_sample; default true
+    # shift the traces so that their air wave's picked lobe lands on zero_time_sample; default true
     zero_time_enabled: true
-    # sample where the airwave peak is put [sample]; range 0..4095; default 10
+    # trace: each trace is shifted by its own pick; segment: one shift per gap-free segment, picked on the mean of its first zero_time_traces traces (the CMU-GPR utilities apply one shift to a sequence); one of trace|segment; default segment
+    zero_time_mode: segment
+    # segment mode: a segment's first traces (at most window_traces, so that holding them delays no pair) whose mean trace is picked [traces]; range 1..4096; default 20
+    zero_time_traces: 20
+    # the lobe picked: abs_peak, the largest |x| after the first threshold crossing (it can jump between the air wave's and the ground wave's lobes); first_negative / first_positive, the first lobe of that sign (the CMU-GPR utilities put the first negative lobe at row 0); one of abs_peak|first_negative|first_positive; default first_positive
+    zero_time_pick: first_positive
+    # sample where the picked lobe is put [sample]; range 0..4095; default 10
     zero_time_sample: 10
     # the airwave is searched in the first this many samples [samples]; range 2..4096; default 100
     airwave_search_samples: 100

@@ -3,7 +3,8 @@
 Order (paper §III-B, DESIGN §3), for raw counts ``(N, S)`` of one gap-free segment:
 
 1. ``front_chain`` (per trace): counts → mV, dewow, Butterworth, FIR band-pass (forward and
-   backward), all linear and applied as one cached matrix, then zero-time correction;
+   backward), all linear and applied as one cached matrix, then zero-time correction (per trace,
+   or one shift per segment from the mean of its first ``zero_time_hold_traces`` traces);
 2. background removal (optional, along the track): minus a centred moving mean over B traces.
    It comes after zero-time so that the airwave bands it removes are aligned;
 3. ``back_chain`` (per trace): SEC gain, wavelet denoising;
@@ -62,21 +63,49 @@ def linear_front_matrix(cfg: PreprocConfig) -> np.ndarray:
     return M
 
 
-def front_chain(counts: np.ndarray, cfg: PreprocConfig) -> np.ndarray:
-    """Per-trace steps before the along-track background removal. ``(..., S) -> (..., S)`` float64.
+def front_linear(counts: np.ndarray, cfg: PreprocConfig) -> np.ndarray:
+    """Counts → mV, dewow, Butterworth, FIR band-pass (as `linear_front_matrix`). ``(..., S) -> (..., S)``."""
+    return np.asarray(counts, dtype=np.float64) @ linear_front_matrix(cfg)
 
-    Counts → mV, dewow, Butterworth, FIR band-pass (as `linear_front_matrix`), then zero-time.
-    """
-    x = np.asarray(counts, dtype=np.float64) @ linear_front_matrix(cfg)
-    if cfg.zero_time_enabled:
-        x = filters.zero_time(
-            x,
-            target_sample=cfg.zero_time_sample,
-            search_samples=cfg.airwave_search_samples,
-            threshold_frac=cfg.airwave_threshold_frac,
-            peak_samples=cfg.airwave_peak_samples,
-        )
-    return x
+
+def segment_shift(first: np.ndarray, cfg: PreprocConfig) -> int:
+    """Segment-mode zero time: the shift [samples] of a segment, from its first traces ``(n, S)`` after
+    `front_linear` (their mean trace's picked lobe goes to zero_time_sample)."""
+    mean = np.asarray(first, dtype=np.float64)[: cfg.zero_time_hold_traces].mean(axis=0)
+    return cfg.zero_time_sample - _pick(mean, cfg)
+
+
+def _pick(trace: np.ndarray, cfg: PreprocConfig) -> int:
+    kw = {"search_samples": cfg.airwave_search_samples, "threshold_frac": cfg.airwave_threshold_frac,
+          "peak_samples": cfg.airwave_peak_samples}
+    if cfg.zero_time_pick == "abs_peak":
+        return int(filters.airwave_peak_sample(trace, **kw))
+    return filters.first_lobe_sample(trace, polarity=-1 if cfg.zero_time_pick == "first_negative" else 1, **kw)
+
+
+def zero_time(x: np.ndarray, cfg: PreprocConfig, *, shift: int | None = None) -> np.ndarray:
+    """The zero-time step on `front_linear` output ``(..., S)``: with ``shift`` (segment mode) every trace
+    moves by it; else each trace by its own pick."""
+    if not cfg.zero_time_enabled:
+        return x
+    if shift is not None:
+        return filters.shift_traces(x, np.full(x.shape[:-1], shift, dtype=np.int64))
+    if cfg.zero_time_pick == "abs_peak":
+        return filters.zero_time(x, target_sample=cfg.zero_time_sample, search_samples=cfg.airwave_search_samples,
+                                 threshold_frac=cfg.airwave_threshold_frac, peak_samples=cfg.airwave_peak_samples)
+    flat = np.asarray(x, dtype=np.float64).reshape(-1, x.shape[-1])
+    shifts = np.array([cfg.zero_time_sample - _pick(t, cfg) for t in flat], dtype=np.int64)
+    return filters.shift_traces(flat, shifts).reshape(x.shape)
+
+
+def front_chain(counts: np.ndarray, cfg: PreprocConfig) -> np.ndarray:
+    """Per-trace steps before the along-track background removal, on one whole gap-free segment
+    ``(N, S) -> (N, S)`` float64 (or one trace ``(S,)`` in trace mode): `front_linear`, then zero-time
+    (segment mode: one `segment_shift` from the segment's first traces)."""
+    x = front_linear(counts, cfg)
+    if cfg.zero_time_enabled and cfg.zero_time_mode == "segment" and x.ndim == 2 and x.shape[0]:
+        return zero_time(x, cfg, shift=segment_shift(x, cfg))
+    return zero_time(x, cfg)
 
 
 def back_chain(x: np.ndarray, cfg: PreprocConfig) -> np.ndarray:

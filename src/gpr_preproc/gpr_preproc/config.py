@@ -17,6 +17,8 @@ from gpr_common.errors import ConfigError
 
 BUTTER_KINDS = ("bandpass", "lowpass", "highpass")
 FIR_WINDOWS = ("triang", "hamming", "hann", "blackman", "boxcar")
+ZERO_TIME_MODES = ("trace", "segment")
+ZERO_TIME_PICKS = ("abs_peak", "first_negative", "first_positive")
 WAVELETS = ("haar", "db2", "db4", "db6", "sym4", "sym6", "sym8", "coif2")
 SITES = ("gates_g", "nsh_b", "nsh_h")
 
@@ -79,9 +81,23 @@ class PreprocConfig(Config):
 
     # --- zero-time ---
     zero_time_enabled: bool = param(
-        True, "shift each trace so its first airwave peak lands on zero_time_sample"
+        True, "shift the traces so that their air wave's picked lobe lands on zero_time_sample"
     )
-    zero_time_sample: int = param(10, "sample where the airwave peak is put", unit="sample", lo=0, hi=4095)
+    zero_time_mode: str = param(
+        "segment", "trace: each trace is shifted by its own pick; segment: one shift per gap-free segment, picked "
+        "on the mean of its first zero_time_traces traces (the CMU-GPR utilities apply one shift to a sequence)",
+        choices=ZERO_TIME_MODES,
+    )
+    zero_time_traces: int = param(
+        20, "segment mode: a segment's first traces (at most window_traces, so that holding them delays no pair) "
+        "whose mean trace is picked", unit="traces", lo=1, hi=4096,
+    )
+    zero_time_pick: str = param(
+        "first_positive", "the lobe picked: abs_peak, the largest |x| after the first threshold crossing (it can jump "
+        "between the air wave's and the ground wave's lobes); first_negative / first_positive, the first lobe of "
+        "that sign (the CMU-GPR utilities put the first negative lobe at row 0)", choices=ZERO_TIME_PICKS,
+    )
+    zero_time_sample: int = param(10, "sample where the picked lobe is put", unit="sample", lo=0, hi=4095)
     airwave_search_samples: int = param(
         100, "the airwave is searched in the first this many samples", unit="samples", lo=2, hi=4096
     )
@@ -186,6 +202,11 @@ class PreprocConfig(Config):
     def rows(self) -> int:
         """Rows R of every output window: resample_rows, or n_samples when resampling is off."""
         return self.resample_rows if self.resample_rows else self.n_samples
+
+    @property
+    def zero_time_hold_traces(self) -> int:
+        """Segment-mode zero time: the first traces of a segment whose mean trace is picked."""
+        return min(self.zero_time_traces, self.window_traces)
 
     @property
     def gap_threshold_ns(self) -> int:

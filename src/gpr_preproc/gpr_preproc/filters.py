@@ -122,6 +122,26 @@ def airwave_peak_sample(
     return start + np.argmax(local, axis=-1)
 
 
+def first_lobe_sample(
+    trace: np.ndarray, *, polarity: int, search_samples: int = 100, threshold_frac: float = 0.5,
+    peak_samples: int = 10,
+) -> int:
+    """Index of the first lobe of one sign in a trace ``(S,)``: the first sample in ``[0, search_samples)``
+    where ``polarity * x`` reaches ``threshold_frac`` of ``max |x|`` there, then the extreme of
+    ``polarity * x`` within ``peak_samples`` after it. An all-zero trace gives 0.
+
+    Unlike the largest ``|x|`` (`airwave_peak_sample`), a signed pick cannot jump between two lobes of
+    nearly equal size (the air wave's positive peak and the ground wave's negative one, a nanosecond
+    apart).
+    """
+    x = polarity * np.asarray(trace, dtype=np.float64)[:search_samples]
+    level = threshold_frac * float(np.max(np.abs(x))) if x.size else 0.0
+    if level <= 0.0:
+        return 0
+    start = int(np.argmax(x >= level))
+    return start + int(np.argmax(x[start : min(start + peak_samples, x.size)]))
+
+
 def shift_traces(traces: np.ndarray, shift: np.ndarray) -> np.ndarray:
     """Move each trace later by ``shift`` samples (earlier if negative), zero-filling.
 

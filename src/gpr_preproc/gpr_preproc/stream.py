@@ -11,6 +11,10 @@ defaults (Gaussian sigma 1 trace, truncate 3, no background removal) that is 3 t
 is emitted by the push of raw trace ``m*k + W - 1 + lookahead_traces`` of its segment, i.e.
 ``W/2 + lookahead_traces`` traces after its current window's stamp.
 
+Segment-mode zero time holds a segment's first ``zero_time_hold_traces`` traces (after the
+linear filters, at most a window) until their mean trace gives the segment's shift; no pair is
+emitted later for it.
+
 Segment ends: a gap (stamp step > gap_threshold_s) or `flush()` finishes the segment the way
 batch processing ends it (edge replication in the along-track filters, incomplete windows
 dropped); the trace after a gap, or the first one after a flush, starts segment + 1. Pair
@@ -110,6 +114,8 @@ class StreamingPreprocessor:
         self._gauss = None if gauss is None else _CentredStage(gauss, cfg.n_samples, subtract=False)
         self._windows = _Windows(cfg)
         self._stamps: deque[int] = deque()  # stamps of the segment's traces not yet final
+        self._segment_mode = cfg.zero_time_enabled and cfg.zero_time_mode == "segment"
+        self._held: list[np.ndarray] = []  # segment mode: the first traces, until the shift is known
         self.reset()
 
     @property
@@ -166,7 +172,6 @@ class StreamingPreprocessor:
         """
         x = check_samples(counts, self._cfg)
         t = check_stamp(t_ns, self._last_t_ns)
-        front = chain.front_chain(x, self._cfg)
         out: list[BScanPair] = []
         if self._last_t_ns is not None and is_gap(t - self._last_t_ns, self._cfg):
             out.extend(self._finish_segment())
@@ -174,8 +179,31 @@ class StreamingPreprocessor:
         self._last_t_ns = t
         self._seg_traces += 1
         self._stamps.append(t)
-        rows = self._bg.push(front) if self._bg is not None else [front]
-        for row in rows:
+        if not self._segment_mode:
+            return out + self._after_front(chain.front_chain(x, self._cfg))
+        linear = chain.front_linear(x, self._cfg)
+        if self._shift is not None:
+            return out + self._after_front(chain.zero_time(linear, self._cfg, shift=self._shift))
+        self._held.append(linear)
+        if len(self._held) >= self._cfg.zero_time_hold_traces:
+            out.extend(self._release_held())
+        return out
+
+    def _release_held(self) -> list[BScanPair]:
+        """Segment mode: the shift from the held first traces, then those traces down the chain."""
+        if not self._held:
+            return []
+        held = np.stack(self._held)
+        self._held.clear()
+        self._shift = chain.segment_shift(held, self._cfg)
+        out: list[BScanPair] = []
+        for row in chain.zero_time(held, self._cfg, shift=self._shift):
+            out.extend(self._after_front(row))
+        return out
+
+    def _after_front(self, front: np.ndarray) -> list[BScanPair]:
+        out: list[BScanPair] = []
+        for row in self._bg.push(front) if self._bg is not None else [front]:
             out.extend(self._after_background(row))
         return out
 
@@ -205,7 +233,7 @@ class StreamingPreprocessor:
         return pair
 
     def _finish_segment(self) -> list[BScanPair]:
-        out: list[BScanPair] = []
+        out: list[BScanPair] = self._release_held()
         if self._bg is not None:
             for row in self._bg.finish():
                 out.extend(self._after_background(row))
@@ -224,4 +252,6 @@ class StreamingPreprocessor:
                 stage.clear()
         self._windows.clear()
         self._stamps.clear()
+        self._held.clear()
+        self._shift: int | None = None
         self._seg_traces = 0

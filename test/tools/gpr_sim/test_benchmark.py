@@ -22,20 +22,21 @@ def test_the_shipped_benchmark_meets_its_rules() -> None:
     assert bench.sites == ("gates_g", "nsh_b", "nsh_h")
     for site in bench.sites:
         assert sum(s.duration_s for s in bench.select(split="train", site=site)) >= 900.0
-        tests = bench.select(split="test", site=site)
-        assert len(tests) >= 3 and all(s.duration_s >= 150.0 for s in tests)
+        for split in ("val", "test"):
+            held_out = bench.select(split=split, site=site)
+            assert len(held_out) >= 3 and all(s.duration_s >= 150.0 for s in held_out)
         seeds = [s.seed for s in bench.select(site=site)]
         assert len(seeds) == len(set(seeds))
 
 
-def test_every_test_sequence_travels_at_least_60_m() -> None:
-    for seq in load_benchmark().select(split="test"):
+def test_every_validation_and_test_sequence_travels_at_least_60_m() -> None:
+    for seq in load_benchmark().select(split="test") + load_benchmark().select(split="val"):
         assert trajectory_for(seq.config()).travelled_m >= MIN_TEST_TRAVEL_M, seq
 
 
 def test_the_whole_benchmark_stays_small_enough_to_generate_quickly() -> None:
     total_s = sum(s.duration_s for s in load_benchmark().sequences)
-    assert total_s <= 6000.0
+    assert total_s <= 8000.0
 
 
 def test_a_benchmark_sequence_gives_its_generator_config() -> None:
@@ -54,6 +55,9 @@ def _doc() -> dict:
         (lambda d: d["sites"]["nsh_b"]["train"].__delitem__(slice(1, None)),
          f"sites.nsh_b.train: {_doc()['sites']['nsh_b']['train'][0]['duration_s']:.0f} s, need >= 900 s"),
         (lambda d: d["sites"]["gates_g"]["test"].pop(), "sites.gates_g.test: 2 sequences"),
+        (lambda d: d["sites"]["nsh_b"]["val"].pop(), "sites.nsh_b.val: 2 sequences"),
+        (lambda d: d["sites"]["nsh_b"]["val"][0].update(seed=901), "seed 901 is used twice"),
+        (lambda d: d["sites"]["nsh_h"].pop("val"), "must have exactly the splits train, val, test"),
         (lambda d: d["sites"]["nsh_h"]["test"][1].update(duration_s=100), "sites.nsh_h.test seed 902: 100 s"),
         (lambda d: d["sites"]["nsh_h"]["test"][0].update(seed=101), "seed 101 is used twice"),
         (lambda d: d["sites"].update(moon=d["sites"]["nsh_b"]), "unknown site 'moon'"),
