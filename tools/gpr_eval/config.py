@@ -66,6 +66,10 @@ class EvalConfig(Config):
                             lo=2, hi=32)
 
     # Analysis only (never a default): what GPR quality fusion needs, from labels instead of the network.
+    model_based_reader: bool = param(
+        True, "also run the model-based reader (`gpr_odom.focus`, no training) on every pair: its Table I row "
+        "and reading diagnostics; it is not fused",
+    )
     gpr_source: str = param(
         "network", "distances fused in the GPR modes: GPR-OdomNet's, or (analysis only) an oracle made from each "
         "pair's total-station label: |label| (1 + oracle_bias) + white noise of std oracle_noise_m, reported "

@@ -68,7 +68,8 @@ class PairTable:
     ``dist_m`` GPR-OdomNet's unsigned distance and ``variance_m2`` its variance (NaN without a
     model); ``sign`` the online direction (+1/-1, 0 = none); ``scores``/``salient`` per gate
     variant; labels: ``true_m`` signed total-station distance (NaN unlabelled), ``wheel_m``
-    the encoder's displacement, ``valid``.
+    the encoder's displacement, ``valid``; ``model_m`` the model-based reader's unsigned distance
+    (`gpr_odom.focus`; 0 where it reads nothing, NaN when it was not run) and ``model_confidence``.
     """
 
     pair_index: np.ndarray
@@ -83,6 +84,8 @@ class PairTable:
     true_m: np.ndarray
     wheel_m: np.ndarray
     valid: np.ndarray
+    model_m: np.ndarray | None = None
+    model_confidence: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.pair_index.size)
@@ -92,6 +95,14 @@ class PairTable:
         """The GPR displacement with its direction: the online sign, else the encoder's (for metrics)."""
         fallback = direction_from_displacement(np.nan_to_num(self.wheel_m))
         return np.where(self.sign != 0, self.sign, fallback) * self.dist_m
+
+    @property
+    def model_signed_m(self) -> np.ndarray:
+        """The model-based reader's displacement with the same direction as `signed_m` (NaN when not run)."""
+        if self.model_m is None:
+            return np.full(len(self), np.nan)
+        fallback = direction_from_displacement(np.nan_to_num(self.wheel_m))
+        return np.where(self.sign != 0, self.sign, fallback) * self.model_m
 
 
 def online_directions(

@@ -241,6 +241,16 @@ def prepare_sequence(
         key = "saliency" if variant == cfg.eval.gate_variant else "saliency_ablations"
         stage[key] = stage.get(key, 0.0) + time.perf_counter() - t0
 
+    model_m = model_conf = None
+    if cfg.eval.model_based_reader and n:
+        from gpr_odom.focus import FocusConfig, read_pairs
+
+        t0 = time.perf_counter()
+        focus = FocusConfig.for_site(seq.site)
+        model_m, model_conf = read_pairs(prev, curr, pcfg.pair_step_traces, focus)
+        models["model_based"] = f"focus:{focus.wave_speed_mpns:g}mpns"
+        stage["model_based"] = time.perf_counter() - t0
+
     t0 = time.perf_counter()
     t_prev = np.array([p.t_prev_ns for p in bscan], dtype=np.int64)
     t_curr = np.array([p.t_curr_ns for p in bscan], dtype=np.int64)
@@ -254,7 +264,8 @@ def prepare_sequence(
     table = PairTable(
         pair_index=np.array([p.pair_index for p in bscan], dtype=np.int64), t_prev_ns=t_prev, t_curr_ns=t_curr,
         t_emit_ns=emit, dist_m=dist, variance_m2=var, sign=sign, scores=scores, salient=salient,
-        true_m=labels.dist_m, wheel_m=labels.wheel_m, valid=labels.valid,
+        true_m=labels.dist_m, wheel_m=labels.wheel_m, valid=labels.valid, model_m=model_m,
+        model_confidence=model_conf,
     )
     ts = seq.total_station
     length = track_length_m(ts.t_ns, ts.pos_m)

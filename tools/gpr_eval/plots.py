@@ -138,3 +138,34 @@ def plot_weighted_ate(weighted: Mapping[str, Mapping[str, float | None]], out_di
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     return _save(fig, Path(out_dir) / "weighted_ate.png")
+
+
+def plot_reading(results: Sequence, out_dir: Path, *, gate_variant: str = "hvs") -> list[Path]:  # noqa: ANN001
+    """Per site, |estimate| against |truth| of every labelled pair for each reader (GPR-OdomNet, the
+    model-based reader, the wheel encoder), salient pairs in colour: ``reading_<site>.png``."""
+    out: list[Path] = []
+    for site in dict.fromkeys(r.site for r in results):
+        pairs = [r.pairs for r in results if r.site == site]
+        cat = np.concatenate
+        true = np.abs(cat([p.true_m for p in pairs]))
+        valid = cat([p.valid for p in pairs]).astype(bool)
+        sal = cat([p.salient.get(gate_variant, np.zeros(len(p), bool)) for p in pairs]).astype(bool)
+        readers = {"GPR-OdomNet": np.abs(cat([p.signed_m for p in pairs])),
+                   "model-based reader": np.abs(cat([p.model_signed_m for p in pairs])),
+                   "wheel encoder": np.abs(cat([p.wheel_m for p in pairs]))}
+        readers = {k: v for k, v in readers.items() if np.isfinite(v[valid]).any()}
+        fig, axes = plt.subplots(1, len(readers), figsize=(4.0 * len(readers), 4.0), layout="constrained",
+                                 squeeze=False)
+        top = float(np.nanmax(true[valid])) * 1.15 if valid.any() else 1.0
+        for ax, (name, est) in zip(axes[0], readers.items(), strict=True):
+            ax.plot([0, top], [0, top], color="k", lw=0.8)
+            ax.scatter(true[valid & ~sal], est[valid & ~sal], s=3, color="0.6", label="not salient")
+            ax.scatter(true[valid & sal], est[valid & sal], s=3, color="tab:blue",
+                       label=f"{gate_variant.upper()} salient")
+            ax.set(xlim=(0, top), ylim=(0, top), xlabel="true distance per pair [m]", title=name)
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel("estimate [m]")
+        axes[0][0].legend(fontsize=8, markerscale=3)
+        fig.suptitle(f"{site}: does the odometry read the speed?", fontsize=10)
+        out.append(_save(fig, Path(out_dir) / f"reading_{site}.png"))
+    return out

@@ -7,7 +7,13 @@
 - ``weighted_ate_m`` / ``weighted_ate_causal_m``: per site and ``overall``, mode -> m (eq. 7);
 - ``displacement_rmse_cm``: per site and ``overall``, for ``odomnet`` (all pairs), the gates
   ``hvs`` ``hv`` ``hs`` ``vs`` (the pairs each keeps) and ``wheel_encoder`` (the encoder over
-  the same pair intervals): ``rmse_cm``, ``kept_fraction``, ``n_pairs``;
+  the same pair intervals), ``model_based`` (the model-based reader over every pair, 0 where it
+  reads nothing) and ``model_based_read`` (over the pairs it reads): ``rmse_cm``, ``kept_fraction``,
+  ``n_pairs``;
+- ``odometry_reading``: per site and ``overall``, per reader (``odomnet``, ``model_based``,
+  ``wheel_encoder``): ``slope_all`` / ``slope_salient`` (least-squares slope of |estimate| on |truth|
+  over the moving pairs, truth >= 5 cm, all / kept by the gate) and ``standstill_mean_cm`` (mean
+  |estimate| over the pairs whose truth is below 1 cm);
 - ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
   ``gpr`` on the salient pairs, ``wheel_encoder_salient_pairs`` (the encoder over the same
   intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
@@ -56,7 +62,10 @@ PAPER_TABLE_TWO = {
     "intermittent": {"gates_g": 0.287, "nsh_b": 0.564, "nsh_h": 0.458, OVERALL: 0.368},
 }
 TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "hv": "HV-OdomNet", "hs": "HS-OdomNet",
-                   "vs": "VS-OdomNet", "hvs": "HVS-OdomNet", "wheel_encoder": "Wheel encoder (same pairs)"}
+                   "vs": "VS-OdomNet", "hvs": "HVS-OdomNet",
+                   "model_based": "Model-based reader (all pairs; none read = 0)",
+                   "model_based_read": "Model-based reader (the pairs it reads)",
+                   "wheel_encoder": "Wheel encoder (same pairs)"}
 TABLE_TWO_NAMES = {"imu_we": "IMU & Wheel Encoder", "continuous": "OdomNet (continuous fusion)",
                    "intermittent": "HVS-OdomNet (intermittent fusion)"}
 
@@ -122,6 +131,7 @@ def _pooled(results: Sequence) -> dict[str, np.ndarray]:
         "site": c([np.full(len(p), r.site, dtype=object) for r, p in zip(results, pairs, strict=True)]),
         "sequence": c([np.full(len(p), r.name, dtype=object) for r, p in zip(results, pairs, strict=True)]),
         "est": c([p.signed_m for p in pairs]),
+        "model": c([p.model_signed_m for p in pairs]),
         "true": c([p.true_m for p in pairs]),
         "wheel": c([p.wheel_m for p in pairs]),
         "valid": c([p.valid for p in pairs]).astype(bool),
@@ -150,9 +160,64 @@ def displacement_table(results: Sequence) -> dict[str, dict[str, dict[str, float
                 row["odomnet" if col == "all" else col] = {
                     "rmse_cm": _num(100.0 * cell.rmse_m, 4), "kept_fraction": _num(cell.kept_fraction, 4),
                     "n_pairs": cell.n_kept}
+        model = d["model"]
+        if sel.any() and np.isfinite(model[sel]).all():
+            read = sel & (model != 0)
+            for key, m in (("model_based", sel), ("model_based_read", read)):
+                cell = displacement_metrics(model, d["true"], d["sequence"], mask=m) if m.any() else None
+                row[key] = {"rmse_cm": _num(100.0 * cell.rmse_m, 4) if cell else None,
+                            "kept_fraction": _num(float(m.sum() / sel.sum()), 4), "n_pairs": int(m.sum())}
         wheel = displacement_metrics(d["wheel"], d["true"], d["sequence"], mask=sel)
         row["wheel_encoder"] = {"rmse_cm": _num(100.0 * wheel.rmse_m, 4), "kept_fraction": 1.0 if sel.any() else None,
                                 "n_pairs": int(sel.sum())}
+        out[group] = row
+    return out
+
+
+MOVING_M = 0.05
+"""Reading diagnostics: pairs whose true distance is at least this are moving."""
+STANDING_M = 0.01
+"""... and below this, standing."""
+
+
+def reading_slope(est_m: np.ndarray, true_m: np.ndarray) -> float | None:
+    """Least-squares slope of |estimate| on |truth| (with an intercept): 1 when a reader follows every change
+    of speed, 0 when it reads a constant (its prior) whatever the speed."""
+    e, t = np.abs(np.asarray(est_m, dtype=np.float64)), np.abs(np.asarray(true_m, dtype=np.float64))
+    if t.size < 2:
+        return None
+    tc = t - t.mean()
+    den = float(np.sum(tc * tc))
+    return _num(float(np.sum((e - e.mean()) * tc)) / den, 4) if den > 0 else None
+
+
+def reading_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, dict[str, Any]]]:  # noqa: ANN001
+    """``odometry_reading``: per site and overall, per reader (``odomnet``, ``model_based``,
+    ``wheel_encoder``): ``slope_all`` and ``slope_salient`` (`reading_slope` over the moving pairs, all /
+    kept by the gate), ``standstill_mean_cm`` (mean |estimate| over the standing pairs) and the counts."""
+    if not results:
+        return {}
+    d = _pooled(results)
+    salient = d.get(f"gate_{gate_variant}")
+    readers = {"odomnet": d["est"], "model_based": d["model"], "wheel_encoder": d["wheel"]}
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for group in [*_groups(d["site"].tolist()), OVERALL]:
+        sel = d["valid"] & ((d["site"] == group) if group != OVERALL else True)
+        true = np.abs(d["true"])
+        moving, standing = sel & (true >= MOVING_M), sel & (true < STANDING_M)
+        row: dict[str, dict[str, Any]] = {}
+        for name, est in readers.items():
+            if not sel.any() or not np.isfinite(est[sel]).all():
+                continue
+            kept = moving & salient if salient is not None else None
+            row[name] = {
+                "slope_all": reading_slope(est[moving], true[moving]),
+                "slope_salient": reading_slope(est[kept], true[kept]) if kept is not None else None,
+                "standstill_mean_cm": _num(100.0 * float(np.mean(np.abs(est[standing]))), 4) if standing.any()
+                else None,
+                "n_moving": int(moving.sum()), "n_salient_moving": int(kept.sum()) if kept is not None else None,
+                "n_standing": int(standing.sum()),
+            }
         out[group] = row
     return out
 
@@ -250,6 +315,7 @@ def build_results(
         "ordering": ordering(weighted),
         "displacement_rmse_cm": displacement_table(results),
         "odometry_bias_pct": bias_table(results, gate_variant=gate),
+        "odometry_reading": reading_table(results, gate_variant=gate),
         "classifier": classifier_table(results),
         "timing": dict(timing or {}),
     }
@@ -290,12 +356,14 @@ def table_one_markdown(doc: Mapping[str, Any]) -> str:
     groups = [g for g in table if g != OVERALL] + [OVERALL]
     head = "| Model | " + " | ".join(f"{g} ours | {g} paper" for g in groups) + " |"
     lines = [head, "|---|" + "---:|---:|" * len(groups)]
-    for key in ("odomnet", "hv", "hs", "vs", "hvs", "wheel_encoder"):
+    keys = [k for k in TABLE_ONE_NAMES if k in ("odomnet", "wheel_encoder") or any(k in r for r in table.values())]
+    for key in keys:
         cells = []
         for g in groups:
             c = table.get(g, {}).get(key)
             ours = "n/a" if c is None or c["rmse_cm"] is None else f"{c['rmse_cm']:.3f}"
-            if c is not None and key not in ("odomnet", "wheel_encoder") and c["kept_fraction"] is not None:
+            gated = key not in ("odomnet", "model_based", "wheel_encoder")
+            if c is not None and gated and c["kept_fraction"] is not None:
                 ours += f" ({100 * c['kept_fraction']:.0f} %)"
             paper = PAPER_TABLE_ONE.get(key, {}).get(g)
             cells.append(f"{ours} | {_f(paper)}" if paper is not None else f"{ours} | —")
@@ -390,6 +458,23 @@ def bias_markdown(doc: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+READER_NAMES = {"odomnet": "GPR-OdomNet", "model_based": "model-based reader", "wheel_encoder": "wheel encoder"}
+
+
+def reading_markdown(doc: Mapping[str, Any]) -> str:
+    """Does each reader follow the speed? Slopes over moving pairs and the standstill mean, per group."""
+    table = doc.get("odometry_reading", {})
+    if not table:
+        return ""
+    lines = ["| group | reader | slope, all moving pairs | slope, salient moving pairs | standstill mean [cm] |",
+             "|---|---|---:|---:|---:|"]
+    for g, row in table.items():
+        for name, r in row.items():
+            lines.append(f"| {g} | {READER_NAMES.get(name, name)} | {_f(r['slope_all'], 2)} | "
+                         f"{_f(r['slope_salient'], 2)} | {_f(r['standstill_mean_cm'], 2)} |")
+    return "\n".join(lines)
+
+
 def online_markdown(doc: Mapping[str, Any]) -> str:
     """The online check's table (empty without one)."""
     online = doc.get("online")
@@ -455,6 +540,10 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   table_two_markdown(doc, "weighted_ate_causal_m")),
         *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
         *_section("## Odometry scale bias [%] (mean |per-sequence bias|)", bias_markdown(doc)),
+        *_section("## Does the odometry read the speed?",
+                  f"Least-squares slope of |estimate| on |truth| over the moving pairs (truth >= {MOVING_M * 100:.0f} "
+                  f"cm; 1 = follows every change of speed), and the mean |estimate| over the standing pairs (truth < "
+                  f"{STANDING_M * 100:.0f} cm). Salient: kept by the gate.", reading_markdown(doc)),
         "## Per sequence: ATE [m] (smoothed / as published)",
         "",
         "| sequence | site | length [m] | " + " | ".join(MODES) + " | GPR factors used (cont. / int.) |",
@@ -491,6 +580,8 @@ def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None =
                   table_two_markdown(doc, "weighted_ate_causal_m")),
         *_section("**Does intermittent < continuous < IMU+WE hold?**", *ordering_paragraphs(doc)),
         *_section("**Odometry scale bias [%]** (mean |per-sequence bias|)", bias_markdown(doc)),
+        *_section("**Does the odometry read the speed?** (slope of |estimate| on |truth| over moving pairs; "
+                  "standstill: mean |estimate| where the cart stands)", reading_markdown(doc)),
     ]
     if doc.get("online"):
         lines += _section("**Online check** (the launched node graph replaying the bag vs the offline pipeline)",

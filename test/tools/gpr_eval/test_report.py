@@ -14,6 +14,7 @@ from gpr_eval.report import (
     build_results,
     load_results,
     ordering,
+    reading_slope,
     render_markdown,
     weighted_table,
     write_results,
@@ -67,11 +68,11 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
     assert set(seq["ate_m"]) == set(seq["ate_causal_m"]) == set(MODES)
     assert all(isinstance(v, float) for v in seq["ate_m"].values())
     site = seq["site"]
-    for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct"):
+    for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct", "odometry_reading"):
         assert set(doc[key]) == {site, "overall"}
     assert set(doc["weighted_ate_m"]["overall"]) == set(MODES)
     for row in doc["displacement_rmse_cm"].values():
-        assert set(row) == {"odomnet", "hvs", "hv", "hs", "vs", "wheel_encoder"}
+        assert set(row) == {"odomnet", "hvs", "hv", "hs", "vs", "model_based", "model_based_read", "wheel_encoder"}
         assert all({"rmse_cm", "kept_fraction"} <= set(cell) for cell in row.values())
         assert row["odomnet"]["kept_fraction"] == 1.0 and 0.0 < row["hvs"]["kept_fraction"] < 1.0
     for row in doc["odometry_bias_pct"].values():
@@ -115,6 +116,36 @@ def test_results_round_trip_through_json_and_the_markdown_shows_both_tables(doc:
     assert "not the real CMU-GPR data set" in text
     assert f"{PAPER_TABLE_TWO['intermittent']['overall']:.3f}" in text  # the paper's number beside ours
     assert f"{doc['weighted_ate_m']['overall']['imu_we']:.3f}" in text
+
+
+def test_the_reading_slope_is_the_least_squares_slope_of_the_estimate_on_the_truth():
+    true = np.array([0.1, 0.2, 0.3])
+    assert reading_slope(0.5 * true + 0.1, true) == pytest.approx(0.5)
+    assert reading_slope(-true, true) == pytest.approx(1.0)  # of the unsigned distances
+    assert reading_slope(np.full(3, 0.2), true) == pytest.approx(0.0)  # a reader of its prior follows nothing
+    assert reading_slope(np.array([0.1, 0.1, 0.4]), true) == pytest.approx(1.5)  # by hand: 0.03 / 0.02
+    assert reading_slope(np.zeros(1), np.ones(1)) is None
+
+
+@pytest.mark.slow
+def test_the_reading_diagnostics_are_computed_from_the_pairs_by_their_definition(doc: dict, evaluated):
+    p = evaluated.pairs
+    true = np.abs(p.true_m)
+    moving, standing = p.valid & (true >= 0.05), p.valid & (true < 0.01)
+    kept = moving & p.salient["hvs"]
+    row = doc["odometry_reading"]["overall"]
+    assert set(row) == {"odomnet", "model_based", "wheel_encoder"}
+    est = np.abs(p.signed_m)
+    tc = true[moving] - true[moving].mean()
+    assert row["odomnet"]["slope_all"] == pytest.approx(np.sum(est[moving] * tc) / np.sum(tc * tc), abs=1e-4)
+    assert row["odomnet"]["slope_salient"] == pytest.approx(reading_slope(est[kept], true[kept]), abs=1e-4)
+    assert row["odomnet"]["n_salient_moving"] == int(kept.sum())
+    if standing.any():
+        assert row["wheel_encoder"]["standstill_mean_cm"] == pytest.approx(
+            100 * np.mean(np.abs(p.wheel_m[standing])), abs=1e-3)
+    model = doc["displacement_rmse_cm"]["overall"]["model_based"]
+    err = (p.model_signed_m - p.true_m)[p.valid]
+    assert model["rmse_cm"] == pytest.approx(100 * np.sqrt(np.mean(err**2)), rel=1e-5)
 
 
 def test_a_file_of_another_format_is_refused(tmp_path):

@@ -1,6 +1,7 @@
 """`gpr-loc evaluate`: the paper's Tables I and II on the public test split or on given sequences.
 
     gpr-loc evaluate                                   # the benchmark's test split (generated if missing)
+    gpr-loc evaluate --split val                       # its validation split: where choices are made
     gpr-loc evaluate FOLDER [FOLDER ...]               # CMU-GPR folders (generated or real), or folders of them
     gpr-loc evaluate FOLDER --online [--online-rate 2]  # and the same sequence through the node graph
 
@@ -20,6 +21,7 @@ from pathlib import Path
 
 from gpr_eval.config import GATE_VARIANTS, MODES
 from gpr_eval.errors import ResultsError
+from gpr_sim.benchmark import HELD_OUT_SPLITS
 
 DEFAULT_DATA_DIR = Path("data/benchmark")
 DEFAULT_OUT = Path("results/evaluation")
@@ -36,8 +38,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("sequences", nargs="*", type=Path, metavar="SEQUENCE_DIR",
                         help="CMU-GPR sequence folders or folders holding them (default: the benchmark's test split)")
+    parser.add_argument("--split", choices=HELD_OUT_SPLITS, default="test",
+                        help="the benchmark split evaluated when no folders are given: val, on which every choice "
+                        "is made, or test, which is only reported (default test)")
     parser.add_argument("--benchmark", type=Path, default=None, metavar="FILE",
-                        help="benchmark definition whose test split is evaluated (default: gpr_sim's)")
+                        help="benchmark definition whose split is evaluated (default: gpr_sim's)")
     parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR, metavar="DIR",
                         help="where the benchmark's sequences are, generated when missing "
                         f"(default {DEFAULT_DATA_DIR})")
@@ -78,7 +83,7 @@ def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
     from gpr_sim.truth import truth_path
 
     folders = []
-    for entry in load_benchmark(args.benchmark).select(split="test"):
+    for entry in load_benchmark(args.benchmark).select(split=args.split):
         cfg = entry.config()
         folder = args.data_dir / sequence_name(cfg)
         if not (folder.is_dir() and truth_path(folder).is_file()):
@@ -110,7 +115,8 @@ def main(args: argparse.Namespace) -> int:
         source = "folders: " + ", ".join(str(p) for p in args.sequences)
     else:
         folders = _benchmark_folders(args)
-        source = "the public test split of " + (str(args.benchmark) if args.benchmark else "gpr_sim's benchmark")
+        split = {"val": "validation", "test": "test"}[args.split]
+        source = f"the public {split} split of " + (str(args.benchmark) if args.benchmark else "gpr_sim's benchmark")
     have_odom, have_gates = paths.available()
     if not have_odom or args.gate not in have_gates:
         missing = [] if have_odom else [str(paths.odom_path())]
@@ -134,9 +140,10 @@ def main(args: argparse.Namespace) -> int:
                "gpr_preproc_overrides": dict(config.preproc_overrides)}
     doc = report.build_results(results, config=cfg_doc, data=data, timing=timing)
     if plot_dir is not None:
-        from gpr_eval.plots import plot_weighted_ate
+        from gpr_eval.plots import plot_reading, plot_weighted_ate
 
         plot_weighted_ate(doc["weighted_ate_m"], plot_dir)
+        plot_reading(results, plot_dir, gate_variant=config.eval.gate_variant)
         doc["plots"] = sorted(str(p.relative_to(args.out)) for p in plot_dir.glob("*.png"))
     json_path, md_path = report.write_results(doc, args.out)  # the offline numbers are safe before the graph runs
     failed = 0
