@@ -25,11 +25,12 @@ def one_torch_thread():
     torch.set_num_threads(before)
 
 
-@pytest.fixture
-def small_cfg() -> ModelConfig:
-    """A model small enough to train in a second: 64 x 16 windows, 4-8-8-8 channels, no dropout."""
-    return ModelConfig(rows=64, window_traces=16, depth_pool=2, channels=(4, 8, 8, 8), fc_hidden=16,
-                       dropout=0.0)
+@pytest.fixture(params=["block", "paper"])
+def small_cfg(request) -> ModelConfig:
+    """A model small enough to train in a second, of each architecture: 64 x 16 windows, 4-8-8-8
+    channels, no dropout (block: pairs 4 traces apart, 32 squared-time rows up to 10 ns)."""
+    return ModelConfig(architecture=request.param, rows=64, window_traces=16, depth_pool=2, channels=(4, 8, 8, 8),
+                       fc_hidden=16, dropout=0.0, step_traces=4, tau_rows=32, t_max_ns=10.0)
 
 
 def write_weights(path: Path, cfg: ModelConfig | None = None, *, seed: int = 0) -> Path:

@@ -49,3 +49,26 @@ def test_wrong_shapes_and_non_finite_windows_are_refused(tiny_weights):
 def test_an_unknown_site_is_a_weights_error_naming_the_file(tiny_weights):
     with pytest.raises(WeightsError, match=f"{tiny_weights}: site 'moon'"):
         OdomEstimator.from_file(tiny_weights, site="moon")
+
+
+@pytest.fixture(scope="module")
+def held_out_pairs():
+    """A 40 s nsh_h sequence from a seed no benchmark split uses, preprocessed and cut into pairs."""
+    from gpr_odom.dataset import pairs_from_sequence
+    from gpr_sim import SimConfig, simulate
+
+    return pairs_from_sequence(simulate(SimConfig(site="nsh_h", seed=4242, duration_s=40.0)).sequence)
+
+
+def test_the_shipped_networks_estimate_rises_with_the_speed_of_a_held_out_window(held_out_pairs):
+    est = OdomEstimator.from_file(site="nsh_h")
+    sp = held_out_pairs
+    moving = np.flatnonzero(sp.labels.valid & (np.abs(sp.labels.dist_m) > 0.1))
+    index = moving[:: max(1, moving.size // 12)][:12]
+    medians = []
+    for factor in (0.6, 0.8, 1.0, 1.25, 1.5):  # the same ground seen this many times faster
+        prev, curr, true, ok = sp.recut(factor, window_traces=64, step_traces=8, index=index,
+                                        rng=np.random.default_rng(0))
+        dist, _ = est.estimate_batch(prev[ok], curr[ok])
+        medians.append(float(np.median(dist)))
+    assert np.all(np.diff(medians) > 0), medians

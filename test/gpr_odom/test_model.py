@@ -24,10 +24,10 @@ def test_the_default_model_maps_a_batch_of_pairs_to_one_finite_distance_each():
     assert out.shape == (3,) and out.dtype == torch.float32 and torch.isfinite(out).all()
 
 
-def test_the_docstring_parameter_count_is_the_real_one():
-    model = GprOdomNet()
-    assert parameter_count(model) == 47_438
-    assert "47,438" in GprOdomNet.__doc__
+def test_the_docstring_parameter_counts_are_the_real_ones():
+    assert parameter_count(GprOdomNet()) == 47_438
+    assert parameter_count(GprOdomNet(ModelConfig(architecture="block"))) == 98_493
+    assert "47,438" in GprOdomNet.__doc__ and "98,493" in GprOdomNet.__doc__
 
 
 @pytest.mark.parametrize(
@@ -53,12 +53,14 @@ def test_integer_windows_and_a_site_vector_of_the_wrong_length_are_refused():
         model(torch.zeros(2, 201, 64), torch.zeros(2, 201, 64), torch.zeros(3, dtype=torch.long))
 
 
-def test_the_output_does_not_depend_on_the_amplitude_scale_of_either_window(small_cfg):
+def test_the_output_does_not_depend_on_the_amplitude_scale_of_the_pair(small_cfg):
     model = GprOdomNet(small_cfg).eval()
     prev, curr = windows(small_cfg, 4)
+    # the paper's architecture normalises each window, the block one the pair's traces together
+    second = 0.01 if small_cfg.architecture == "paper" else 1000.0
     with torch.no_grad():
         a = model(prev, curr)
-        b = model(1000.0 * prev, 0.01 * curr)
+        b = model(1000.0 * prev, second * curr)
     torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
 
 
@@ -74,6 +76,7 @@ def test_each_site_scale_multiplies_the_output_of_its_own_pairs_only(small_cfg):
 
 
 def test_gradients_reach_every_parameter(small_cfg):
+    torch.manual_seed(0)  # an initialisation independent of the tests before
     model = GprOdomNet(small_cfg).train()
     prev, curr = windows(small_cfg, 4)
     site = torch.tensor([0, 1, 2, 3])

@@ -189,3 +189,27 @@ def test_segment_zero_time_moves_every_trace_of_a_segment_by_one_shift(make_sequ
     assert mean_peak == 12
     np.testing.assert_allclose(chain.zero_time(jittered, cfg, shift=shift)[5, 40:150],
                                np.roll(linear[5], 1)[40 - shift : 150 - shift])
+
+
+@pytest.mark.parametrize("site", ["gates_g", "nsh_b", "nsh_h"])
+def test_the_datasets_zero_time_puts_the_mean_traces_first_negative_lobe_at_row_0_and_the_gain_counts_from_it(
+    tmp_path, site
+):
+    """The CMU-GPR utilities' convention: one shift per sequence, the mean trace's first negative air-wave
+    lobe at row 0, then the SEC gain t^b exp(a t) with t in samples from that row, flat after the threshold."""
+    from bag_convert.csv_io import read_sequence
+    from gpr_sim import SimConfig, simulate_to
+
+    seq = read_sequence(simulate_to(tmp_path, SimConfig(site=site, seed=77, duration_s=8.0)))
+    dataset = {"zero_time_pick": "first_negative", "zero_time_sample": 0, "wavelet_enabled": False,
+               "gauss_enabled": False}
+    cfg = PreprocConfig.for_site(site, **dataset)
+    no_gain = PreprocConfig.for_site(site, **dataset, sec_enabled=False)
+    out, flat = preprocess_traces(seq.gpr.counts, cfg), preprocess_traces(seq.gpr.counts, no_gain)
+    mean = flat[: cfg.zero_time_hold_traces].mean(axis=0)
+    assert filters.first_lobe_sample(mean, polarity=-1) == 0
+    assert mean[0] < -0.3 * np.abs(mean[:60]).max()
+    t = np.arange(201, dtype=np.float64)
+    gain = np.power(np.minimum(t, cfg.sec_threshold_sample), cfg.sec_b) * np.exp(
+        cfg.sec_a * np.minimum(t, cfg.sec_threshold_sample))
+    np.testing.assert_allclose(out, flat * gain, rtol=1e-5, atol=1e-6 * np.abs(out).max())

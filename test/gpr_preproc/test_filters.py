@@ -215,3 +215,23 @@ def test_wavelet_denoising_equals_pywavelets_wavedec_soft_threshold_waverec():
     shrunk = [coeffs[0]] + [np.sign(d) * np.maximum(np.abs(d) - lam, 0.0) for d in coeffs[1:]]
     expected = pywt.waverec(shrunk, "db4", mode="symmetric", axis=-1)[:, :201]
     np.testing.assert_allclose(filters.wavelet_denoise(x, wavelet="db4", level=3), expected, atol=1e-12)
+
+
+def test_the_2d_bayes_shrink_removes_noise_and_keeps_the_reflectors_of_a_generated_image():
+    rows, cols = np.arange(201)[:, None], np.arange(64)[None, :]
+    clean = np.zeros((201, 64))
+    for apex_row, apex_col, width in ((40, 20, 6.0), (90, 45, 9.0), (140, 10, 12.0)):  # hyperbolas
+        t = np.sqrt(apex_row**2 + ((cols - apex_col) * 60.0 / width) ** 2)
+        a = (np.pi * 500e6 * (rows - t) / FS_HZ) ** 2
+        clean += (1 - 2 * a) * np.exp(-a)
+    noisy = clean + np.random.default_rng(3).normal(0.0, 0.2, clean.shape)
+    out = filters.bayes_shrink_2d(noisy)
+    assert out.shape == clean.shape
+    assert np.sqrt(np.mean((out - clean) ** 2)) < 0.6 * np.sqrt(np.mean((noisy - clean) ** 2))
+    def corr(x: np.ndarray) -> float:
+        return float(np.corrcoef(x.ravel(), clean.ravel())[0, 1])
+
+    assert corr(out) > corr(noisy) + 0.1  # measured 0.79 against 0.65: the echoes stand out of the noise
+    # db1 (Haar) on a 500 MHz wavelet: measured, 62 % of the echoes' amplitude survives the shrinkage
+    assert np.sum(out * clean) / np.sum(clean * clean) > 0.55
+    np.testing.assert_allclose(filters.bayes_shrink_2d(clean * 0.0), 0.0)

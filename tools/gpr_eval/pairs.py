@@ -68,8 +68,9 @@ class PairTable:
     ``dist_m`` GPR-OdomNet's unsigned distance and ``variance_m2`` its variance (NaN without a
     model); ``sign`` the online direction (+1/-1, 0 = none); ``scores``/``salient`` per gate
     variant; labels: ``true_m`` signed total-station distance (NaN unlabelled), ``wheel_m``
-    the encoder's displacement, ``valid``; ``model_m`` the model-based reader's unsigned distance
-    (`gpr_odom.focus`; 0 where it reads nothing, NaN when it was not run) and ``model_confidence``.
+    the encoder's displacement, ``valid``; ``readers`` the unsigned distances of readers that are
+    evaluated but not fused: ``model_based`` (`gpr_odom.focus`, 0 where it reads nothing) and
+    ``odomnet_paper`` (GPR-OdomNet with the paper's architecture), each where it was run.
     """
 
     pair_index: np.ndarray
@@ -84,8 +85,7 @@ class PairTable:
     true_m: np.ndarray
     wheel_m: np.ndarray
     valid: np.ndarray
-    model_m: np.ndarray | None = None
-    model_confidence: np.ndarray | None = None
+    readers: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.pair_index.size)
@@ -96,13 +96,12 @@ class PairTable:
         fallback = direction_from_displacement(np.nan_to_num(self.wheel_m))
         return np.where(self.sign != 0, self.sign, fallback) * self.dist_m
 
-    @property
-    def model_signed_m(self) -> np.ndarray:
-        """The model-based reader's displacement with the same direction as `signed_m` (NaN when not run)."""
-        if self.model_m is None:
+    def reader_signed_m(self, name: str) -> np.ndarray:
+        """A reader's displacement with the same direction as `signed_m` (NaN where it was not run)."""
+        if name not in self.readers:
             return np.full(len(self), np.nan)
         fallback = direction_from_displacement(np.nan_to_num(self.wheel_m))
-        return np.where(self.sign != 0, self.sign, fallback) * self.model_m
+        return np.where(self.sign != 0, self.sign, fallback) * self.readers[name]
 
 
 def online_directions(

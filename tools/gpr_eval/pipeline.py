@@ -57,6 +57,7 @@ class ModelPaths:
 
         return Path(self.odom) if self.odom is not None else shipped_weights_path()
 
+
     def gate_path(self, variant: str) -> Path:
         from gpr_saliency.weights import shipped_weights_path
 
@@ -241,15 +242,17 @@ def prepare_sequence(
         key = "saliency" if variant == cfg.eval.gate_variant else "saliency_ablations"
         stage[key] = stage.get(key, 0.0) + time.perf_counter() - t0
 
-    model_m = model_conf = None
+    readers: dict[str, np.ndarray] = {}
     if cfg.eval.model_based_reader and n:
         from gpr_odom.focus import FocusConfig, read_pairs
 
         t0 = time.perf_counter()
         focus = FocusConfig.for_site(seq.site)
-        model_m, model_conf = read_pairs(prev, curr, pcfg.pair_step_traces, focus)
+        readers["model_based"], _ = read_pairs(prev, curr, pcfg.pair_step_traces, focus)
         models["model_based"] = f"focus:{focus.wave_speed_mpns:g}mpns"
         stage["model_based"] = time.perf_counter() - t0
+    if "odom" in models and odom.model.cfg.architecture == "paper":  # Table I's row of the paper's architecture
+        readers["odomnet_paper"] = dist
 
     t0 = time.perf_counter()
     t_prev = np.array([p.t_prev_ns for p in bscan], dtype=np.int64)
@@ -264,8 +267,7 @@ def prepare_sequence(
     table = PairTable(
         pair_index=np.array([p.pair_index for p in bscan], dtype=np.int64), t_prev_ns=t_prev, t_curr_ns=t_curr,
         t_emit_ns=emit, dist_m=dist, variance_m2=var, sign=sign, scores=scores, salient=salient,
-        true_m=labels.dist_m, wheel_m=labels.wheel_m, valid=labels.valid, model_m=model_m,
-        model_confidence=model_conf,
+        true_m=labels.dist_m, wheel_m=labels.wheel_m, valid=labels.valid, readers=readers,
     )
     ts = seq.total_station
     length = track_length_m(ts.t_ns, ts.pos_m)

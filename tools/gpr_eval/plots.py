@@ -141,8 +141,9 @@ def plot_weighted_ate(weighted: Mapping[str, Mapping[str, float | None]], out_di
 
 
 def plot_reading(results: Sequence, out_dir: Path, *, gate_variant: str = "hvs") -> list[Path]:  # noqa: ANN001
-    """Per site, |estimate| against |truth| of every labelled pair for each reader (GPR-OdomNet, the
-    model-based reader, the wheel encoder), salient pairs in colour: ``reading_<site>.png``."""
+    """Per site, |estimate| against |truth| of every labelled pair for each reader that ran (GPR-OdomNet,
+    its paper architecture, the model-based reader, the wheel encoder), salient pairs in colour:
+    ``reading_<site>.png``."""
     out: list[Path] = []
     for site in dict.fromkeys(r.site for r in results):
         pairs = [r.pairs for r in results if r.site == site]
@@ -151,7 +152,8 @@ def plot_reading(results: Sequence, out_dir: Path, *, gate_variant: str = "hvs")
         valid = cat([p.valid for p in pairs]).astype(bool)
         sal = cat([p.salient.get(gate_variant, np.zeros(len(p), bool)) for p in pairs]).astype(bool)
         readers = {"GPR-OdomNet": np.abs(cat([p.signed_m for p in pairs])),
-                   "model-based reader": np.abs(cat([p.model_signed_m for p in pairs])),
+                   "GPR-OdomNet (paper architecture)": np.abs(cat([p.reader_signed_m("odomnet_paper") for p in pairs])),
+                   "model-based reader": np.abs(cat([p.reader_signed_m("model_based") for p in pairs])),
                    "wheel encoder": np.abs(cat([p.wheel_m for p in pairs]))}
         readers = {k: v for k, v in readers.items() if np.isfinite(v[valid]).any()}
         fig, axes = plt.subplots(1, len(readers), figsize=(4.0 * len(readers), 4.0), layout="constrained",

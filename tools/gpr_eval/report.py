@@ -61,7 +61,10 @@ PAPER_TABLE_TWO = {
     "continuous": {"gates_g": 0.353, "nsh_b": 0.751, "nsh_h": 0.380, OVERALL: 0.449},
     "intermittent": {"gates_g": 0.287, "nsh_b": 0.564, "nsh_h": 0.458, OVERALL: 0.368},
 }
-TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "hv": "HV-OdomNet", "hs": "HS-OdomNet",
+EXTRA_READERS = ("odomnet_paper", "model_based")
+"""Readers evaluated beside the shipped GPR-OdomNet but not fused (`gpr_eval.pairs.PairTable.readers`)."""
+TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "odomnet_paper": "OdomNet (paper architecture, all pairs)",
+                   "hv": "HV-OdomNet", "hs": "HS-OdomNet",
                    "vs": "VS-OdomNet", "hvs": "HVS-OdomNet",
                    "model_based": "Model-based reader (all pairs; none read = 0)",
                    "model_based_read": "Model-based reader (the pairs it reads)",
@@ -131,7 +134,7 @@ def _pooled(results: Sequence) -> dict[str, np.ndarray]:
         "site": c([np.full(len(p), r.site, dtype=object) for r, p in zip(results, pairs, strict=True)]),
         "sequence": c([np.full(len(p), r.name, dtype=object) for r, p in zip(results, pairs, strict=True)]),
         "est": c([p.signed_m for p in pairs]),
-        "model": c([p.model_signed_m for p in pairs]),
+        **{f"reader_{k}": c([p.reader_signed_m(k) for p in pairs]) for k in EXTRA_READERS},
         "true": c([p.true_m for p in pairs]),
         "wheel": c([p.wheel_m for p in pairs]),
         "valid": c([p.valid for p in pairs]).astype(bool),
@@ -160,11 +163,13 @@ def displacement_table(results: Sequence) -> dict[str, dict[str, dict[str, float
                 row["odomnet" if col == "all" else col] = {
                     "rmse_cm": _num(100.0 * cell.rmse_m, 4), "kept_fraction": _num(cell.kept_fraction, 4),
                     "n_pairs": cell.n_kept}
-        model = d["model"]
-        if sel.any() and np.isfinite(model[sel]).all():
-            read = sel & (model != 0)
-            for key, m in (("model_based", sel), ("model_based_read", read)):
-                cell = displacement_metrics(model, d["true"], d["sequence"], mask=m) if m.any() else None
+        for name in EXTRA_READERS:
+            est = d[f"reader_{name}"]
+            if not sel.any() or not np.isfinite(est[sel]).all():
+                continue
+            subsets = [(name, sel)] + ([("model_based_read", sel & (est != 0))] if name == "model_based" else [])
+            for key, m in subsets:
+                cell = displacement_metrics(est, d["true"], d["sequence"], mask=m) if m.any() else None
                 row[key] = {"rmse_cm": _num(100.0 * cell.rmse_m, 4) if cell else None,
                             "kept_fraction": _num(float(m.sum() / sel.sum()), 4), "n_pairs": int(m.sum())}
         wheel = displacement_metrics(d["wheel"], d["true"], d["sequence"], mask=sel)
@@ -199,7 +204,7 @@ def reading_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, 
         return {}
     d = _pooled(results)
     salient = d.get(f"gate_{gate_variant}")
-    readers = {"odomnet": d["est"], "model_based": d["model"], "wheel_encoder": d["wheel"]}
+    readers = {"odomnet": d["est"], **{k: d[f"reader_{k}"] for k in EXTRA_READERS}, "wheel_encoder": d["wheel"]}
     out: dict[str, dict[str, dict[str, Any]]] = {}
     for group in [*_groups(d["site"].tolist()), OVERALL]:
         sel = d["valid"] & ((d["site"] == group) if group != OVERALL else True)
@@ -362,7 +367,7 @@ def table_one_markdown(doc: Mapping[str, Any]) -> str:
         for g in groups:
             c = table.get(g, {}).get(key)
             ours = "n/a" if c is None or c["rmse_cm"] is None else f"{c['rmse_cm']:.3f}"
-            gated = key not in ("odomnet", "model_based", "wheel_encoder")
+            gated = key not in ("odomnet", "odomnet_paper", "model_based", "wheel_encoder")
             if c is not None and gated and c["kept_fraction"] is not None:
                 ours += f" ({100 * c['kept_fraction']:.0f} %)"
             paper = PAPER_TABLE_ONE.get(key, {}).get(g)
@@ -458,7 +463,8 @@ def bias_markdown(doc: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-READER_NAMES = {"odomnet": "GPR-OdomNet", "model_based": "model-based reader", "wheel_encoder": "wheel encoder"}
+READER_NAMES = {"odomnet": "GPR-OdomNet", "odomnet_paper": "GPR-OdomNet (paper architecture)",
+                "model_based": "model-based reader", "wheel_encoder": "wheel encoder"}
 
 
 def reading_markdown(doc: Mapping[str, Any]) -> str:

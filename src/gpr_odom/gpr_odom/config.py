@@ -18,6 +18,7 @@ from gpr_common.errors import ConfigError
 SITES = ("gates_g", "nsh_b", "nsh_h")
 DIRECTION_SOURCES = ("wheel", "none")
 DEVICES = ("auto", "cpu", "cuda")
+ARCHITECTURES = ("block", "paper")
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,12 @@ class ModelConfig(Config):
 
     component: ClassVar[str] = "gpr_odom_model"
 
+    architecture: str = param(
+        "paper", "block: one CNN over the pair's k + W traces resampled to squared two-way time, where every "
+        "diffraction hyperbola is the same parabola whatever its depth (its curvature is the speed); paper: the "
+        "paper's shared extractor on both windows with its dissimilarity and similarity paths",
+        choices=ARCHITECTURES,
+    )
     rows: int = param(201, "depth rows R of an input window", unit="rows", lo=8, hi=4096)
     window_traces: int = param(64, "traces W of an input window", unit="traces", lo=8, hi=1024)
     depth_pool: int = param(4, "average pooling of the rows before the extractor", unit="rows", lo=1, hi=8)
@@ -87,12 +94,30 @@ class ModelConfig(Config):
     )
     dropout: float = param(0.1, "dropout before the regression head's output layer", lo=0.0, hi=0.9)
     sites: tuple[str, ...] = param(SITES, "sites with a learned scale, in index order (one more = unknown)")
+    step_traces: int = param(8, "block: traces k between the two windows (the preprocessing's pair_step_traces)",
+                             unit="traces", lo=1, hi=1024)
+    tau_rows: int = param(128, "block: rows of the squared-time grid from t_min_ns^2 to t_max_ns^2", unit="rows",
+                          lo=8, hi=4096)
+    time_zero_row: float = param(
+        7.5, "block: row of the transmit time in a window (the air wave's peak on the preprocessing's "
+        "zero_time_sample 10, less the 0.15 m antenna separation at the speed of light: 2.5 rows)", unit="rows",
+        lo=-100.0, hi=4096.0,
+    )
+    t_min_ns: float = param(2.0, "block: earliest two-way time after the transmit kept", unit="ns", lo=0.0, hi=1e3)
+    t_max_ns: float = param(24.0, "block: latest two-way time kept", unit="ns", lo=0.1, hi=1e3)
+    sample_interval_ns: float = param(0.2, "block: fast-time sample interval", unit="ns", lo=0.001, hi=10.0)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if len(self.channels) < 3:
             raise ConfigError(f"{self.component}.channels: need at least 3 blocks, got {len(self.channels)}")
         h, w = self.rows // self.depth_pool, self.window_traces
+        if self.architecture == "block":
+            h, w = self.tau_rows, self.window_traces + self.step_traces
+            if not self.t_min_ns < self.t_max_ns <= (self.rows - 1 - self.time_zero_row) * self.sample_interval_ns:
+                raise ConfigError(f"{self.component}.t_max_ns: need t_min_ns < t_max_ns <= the window's last row")
+            if self.step_traces > self.window_traces:
+                raise ConfigError(f"{self.component}.step_traces: exceeds window_traces {self.window_traces}")
         if h < 8 or w < 8:
             raise ConfigError(
                 f"{self.component}: a {self.rows}x{w} window pooled by {self.depth_pool} is too small"

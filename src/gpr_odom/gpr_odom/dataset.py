@@ -32,7 +32,7 @@ Gaussian is applied after the resampling, as the chain applies it to real traces
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -187,6 +187,9 @@ class TraceStream:
     label_cfg: LabelConfig
     noise_rms: float = 0.0
     """Robust estimate of the per-trace white noise in ``traces`` (from second differences along the track)."""
+    window_wavelet: tuple[str, int] | None = None
+    """(wavelet, level) of the preprocessing's per-window 2-D denoising (``wavelet_mode: window``), applied to
+    every window cut; None when the preprocessing denoises per trace."""
 
     @property
     def radius(self) -> int:
@@ -235,13 +238,20 @@ class TraceStream:
         if r:
             block = sum(float(g) * block[:, j : j + k + w] for j, g in enumerate(self.gauss))
         block = np.ascontiguousarray(block.transpose(0, 2, 1))  # (N, R, k + w)
+        prev, curr = block[:, :, :w], block[:, :, k:]
+        if self.window_wavelet is not None:
+            from gpr_preproc.filters import bayes_shrink_2d
+
+            name, level = self.window_wavelet
+            prev, curr = (np.stack([bayes_shrink_2d(x, wavelet=name, level=level) for x in side]).astype(np.float32)
+                          for side in (prev, curr))
         idx = np.arange(self.t_ns.size, dtype=np.float64)
         ref = self.t_ns[0]
         rel = (self.t_ns - ref).astype(np.float64)
         centre = (w - 1) / 2.0
         t_prev = ref + np.rint(np.interp(s[:, 0] + a[:, 0] * centre, idx, rel)).astype(np.int64)
         t_curr = ref + np.rint(np.interp(s[:, 0] + a[:, 0] * (k + centre), idx, rel)).astype(np.int64)
-        return block[:, :, :w], block[:, :, k:], t_prev, t_curr
+        return prev, curr, t_prev, t_curr
 
 
 def cumulative_arc_m(ts_t_ns: np.ndarray, ts_pos_m: np.ndarray, cfg: LabelConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -384,6 +394,8 @@ def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = 
         gauss=(gauss if gauss is not None else np.ones(1)).astype(np.float32),
         arc_t_ns=arc_t, arc_m=arc, ts_t_ns=np.asarray(ts.t_ns, dtype=np.int64), label_cfg=label_cfg,
         noise_rms=noise_rms,
+        window_wavelet=(cfg.wavelet_2d_name, cfg.wavelet_2d_level)
+        if cfg.wavelet_enabled and cfg.wavelet_mode == "window" else None,
     )
     return SequencePairs(
         name=sequence.name,
@@ -418,14 +430,27 @@ def find_sequence_folders(paths: Iterable[Path | str]) -> list[Path]:
 
 
 def load_pairs(
-    folders: Sequence[Path | str], *, preproc=None, labels: LabelConfig | None = None, progress: bool = False
+    folders: Sequence[Path | str], *, preproc=None, labels: LabelConfig | None = None, progress: bool = False,
+    preproc_overrides: Mapping[str, object] | None = None,
 ) -> list[SequencePairs]:
-    """`pairs_from_sequence` for every folder (read with `bag_convert.csv_io.read_sequence`)."""
+    """`pairs_from_sequence` for every folder (read with `bag_convert.csv_io.read_sequence`).
+
+    ``preproc_overrides`` (field -> value) change the site's preprocessing preset of each sequence
+    (``PreprocConfig.for_site(site, **overrides)``); ``preproc`` (one config for all) is the alternative.
+    """
     from bag_convert.csv_io import read_sequence
+    from gpr_preproc.config import PreprocConfig
 
     items = list(folders)
     if progress:
         from tqdm import tqdm
 
         items = tqdm(items, desc="pairs", unit="seq", leave=False)
-    return [pairs_from_sequence(read_sequence(Path(f)), preproc=preproc, labels=labels) for f in items]
+    out = []
+    for f in items:
+        seq = read_sequence(Path(f))
+        cfg = preproc
+        if preproc_overrides:
+            cfg = PreprocConfig.for_site(seq.site, **dict(preproc_overrides))
+        out.append(pairs_from_sequence(seq, preproc=cfg, labels=labels))
+    return out

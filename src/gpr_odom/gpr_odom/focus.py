@@ -151,7 +151,7 @@ class FocusReader:
         if t_row[-1] < c.t_max_ns:
             raise ConfigError(f"{c.component}.t_max_ns: {c.t_max_ns} ns is beyond the window's last row "
                               f"({t_row[-1]:.2f} ns after the transmit)")
-        self._resample = _interp_matrix(t_row, np.sqrt(self.tau))  # (T, R)
+        self._resample = interp_matrix(t_row, np.sqrt(self.tau))  # (T, R)
         # each nanosecond of two-way time counts equally: a tau row spans tau_step / (2 t) ns
         self._row_weight = 1.0 / np.sqrt(self.tau)
         self.candidates_m = c.candidates_m()
@@ -255,7 +255,7 @@ def _fft_size(n: int) -> int:
     return best
 
 
-def _interp_matrix(x: np.ndarray, xq: np.ndarray) -> np.ndarray:
+def interp_matrix(x: np.ndarray, xq: np.ndarray) -> np.ndarray:
     """The (Q, len(x)) matrix of linear interpolation from samples at ``x`` (ascending) to ``xq``."""
     j = np.clip(np.searchsorted(x, xq) - 1, 0, x.size - 2)
     f = np.clip((xq - x[j]) / (x[j + 1] - x[j]), 0.0, 1.0)

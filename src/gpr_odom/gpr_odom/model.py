@@ -29,6 +29,7 @@ from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from gpr_odom.config import ModelConfig
 from gpr_odom.errors import OdomInputError
+from gpr_odom.focus import interp_matrix
 
 _EPS = 1e-12
 
@@ -126,10 +127,55 @@ class DifferenceAttention(nn.Module):
         return d * a_c * self.spatial(d)
 
 
+class BlockReader(nn.Module):
+    """The block architecture: the pair's ``k + W`` traces, less their mean trace, resampled to squared
+    two-way time ``tau = t^2`` (a fixed interpolation matrix), where a diffraction at any depth is the
+    parabola ``tau0 + (2 delta / v)^2 (j - j0)^2``: a translation-invariant shape whose curvature is the
+    speed. Conv blocks (5x5 then 3x3, batch norm, ReLU; each but the last halves both axes), then the
+    mean and the max over the map, then the regression head.
+
+    Shape:
+        prev, curr ``(B, R, W)`` (rows already weighted) -> ``(B,)`` standardised distance.
+    """
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.k = cfg.step_traces
+        t_row = (torch.arange(cfg.rows, dtype=torch.float64) - cfg.time_zero_row) * cfg.sample_interval_ns
+        tau = torch.linspace(cfg.t_min_ns**2, cfg.t_max_ns**2, cfg.tau_rows, dtype=torch.float64)
+        m = interp_matrix(t_row.numpy(), tau.sqrt().numpy())
+        self.register_buffer("resample", torch.from_numpy(m).float())  # (T, R)
+        layers: list[nn.Module] = []
+        c_in = 1
+        for i, c_out in enumerate(cfg.channels):
+            k = 5 if i == 0 else 3
+            layers += [nn.Conv2d(c_in, c_out, k, padding=k // 2, bias=False), nn.BatchNorm2d(c_out), nn.ReLU()]
+            if i < len(cfg.channels) - 1:
+                layers.append(MaxPool2x2())
+            c_in = c_out
+        self.body = nn.Sequential(*layers)
+        c = cfg.channels[-1]
+        n_cols = cfg.window_traces + cfg.step_traces
+        for _ in range(len(cfg.channels) - 1):
+            n_cols //= 2
+        self.head = nn.Sequential(nn.Linear(2 * c * n_cols, cfg.fc_hidden), nn.ReLU(), nn.Dropout(cfg.dropout),
+                                  nn.Linear(cfg.fc_hidden, 1))
+
+    def forward(self, prev: torch.Tensor, curr: torch.Tensor) -> torch.Tensor:
+        block = torch.cat([prev, curr[:, :, prev.shape[2] - self.k :]], dim=2)  # (B, R, W + k)
+        x = normalise(remove_mean_trace(block))
+        f = self.body(torch.matmul(self.resample, x)[:, None])  # (B, C, T', N')
+        # pooled over squared time only: the head sees where along the block a diffraction lies (the label is
+        # the distance over the central k traces, and the speed may change across the block)
+        return self.head(torch.cat([f.mean(dim=2), f.amax(dim=2)], dim=1).flatten(1))[:, 0]
+
+
 class GprOdomNet(nn.Module):
-    """Shared extractor -> dissimilarity path (|f1 - f2| with attention) and similarity path
-    (cosine similarity of the two windows' high-level features) -> pooled, concatenated ->
-    fully connected regression of the distance travelled between the window stamps.
+    """The distance travelled between the window stamps of a pair, by one of two architectures
+    (``cfg.architecture``): ``paper`` (the shipped reader), the paper's shared extractor -> dissimilarity path (|f1 - f2| with
+    attention) and similarity path (cosine similarity of the two windows' high-level features) ->
+    pooled, concatenated -> fully connected regression; ``block``, `BlockReader` over the pair's
+    traces in squared time.
 
     Shape:
         prev, curr: ``(B, R, W)`` float32 windows, rows depth, columns traces (oldest first),
@@ -141,7 +187,11 @@ class GprOdomNet(nn.Module):
         unknown site.
         output: ``(B,)`` float32 distance in metres (unsigned; may dip below 0 for a standing cart).
 
-    Internals for the defaults (R 201, W 64, depth_pool 4, channels 8-16-32-64): pooled windows
+    Block internals for the defaults (R 201, W 64, k 8, 128 squared-time rows, channels 8-16-32-64):
+    the block (B, 1, 128, 72) -> features (B, 64, 16, 9) -> mean and max over squared time (B, 64 x 2 x 9);
+    head 1152 -> 64 -> 1. Parameters: 98,493 learned, ~9.8 M multiply-adds per pair.
+
+    Paper internals for the defaults (R 201, W 64, depth_pool 4, channels 8-16-32-64): pooled windows
     (B, 1, 50, 64) -> features (B, 64, 6, 8); dissimilarity pooled over traces into 4 depth
     bins (B, 256); similarity: cosine per channel over the 6 x 8 map (B, 64); head 320 -> 64 -> 1.
     Parameters: 47,438 learned (see `parameter_count`), ~6.7 M multiply-adds per pair.
@@ -150,6 +200,16 @@ class GprOdomNet(nn.Module):
     def __init__(self, cfg: ModelConfig | None = None) -> None:
         super().__init__()
         self.cfg = cfg if cfg is not None else ModelConfig()
+        self.site_log_scale = nn.Parameter(torch.zeros(len(self.cfg.sites) + 1))
+        if self.cfg.whiten_rows:
+            # (sites + 1, R) weight per site and input row: 1 / the noise level there (set from training data)
+            self.register_buffer("row_weight", torch.ones(len(self.cfg.sites) + 1, self.cfg.rows))
+        # Label statistics (set from the training labels): the head regresses standardised distance.
+        self.register_buffer("label_mean_m", torch.tensor(0.2))
+        self.register_buffer("label_std_m", torch.tensor(0.1))
+        if self.cfg.architecture == "block":
+            self.block = BlockReader(self.cfg)
+            return
         c = self.cfg.channels[-1]
         self.pool = DepthPool(self.cfg.depth_pool)
         self.extractor = FeatureExtractor(self.cfg.channels)
@@ -161,13 +221,6 @@ class GprOdomNet(nn.Module):
             nn.Dropout(self.cfg.dropout),
             nn.Linear(self.cfg.fc_hidden, 1),
         )
-        self.site_log_scale = nn.Parameter(torch.zeros(len(self.cfg.sites) + 1))
-        if self.cfg.whiten_rows:
-            # (sites + 1, R) weight per site and input row: 1 / the noise level there (set from training data)
-            self.register_buffer("row_weight", torch.ones(len(self.cfg.sites) + 1, self.cfg.rows))
-        # Label statistics (set from the training labels): the head regresses standardised distance.
-        self.register_buffer("label_mean_m", torch.tensor(0.2))
-        self.register_buffer("label_std_m", torch.tensor(0.1))
 
     @property
     def unknown_site(self) -> int:
@@ -219,25 +272,28 @@ class GprOdomNet(nn.Module):
         if self.cfg.whiten_rows:
             w = self.row_weight[site][:, :, None]
             prev, curr = prev * w, curr * w
+        scale = torch.exp(self.site_log_scale[site])
+        if self.cfg.architecture == "block":
+            return (self.label_mean_m + self.label_std_m * self.block(prev, curr)) * scale
         f = self.features(torch.cat([prev, curr], dim=0))
         f1, f2 = f[:b], f[b:]
         d = self.attention((f1 - f2).abs())
         dissimilar = self.depth_bins(d.mean(dim=3)).flatten(1)  # (B, C * bins)
         similar = nn.functional.cosine_similarity(f1.flatten(2), f2.flatten(2), dim=2, eps=1e-6)  # (B, C)
         y = self.head(torch.cat([dissimilar, similar], dim=1))[:, 0]
-        scale = torch.exp(self.site_log_scale[site])
         return (self.label_mean_m + self.label_std_m * y) * scale
 
     def fused(self) -> GprOdomNet:
         """An eval-mode copy with each conv + batch norm folded into one conv (same outputs, faster)."""
         out = copy.deepcopy(self).eval()
-        layers, folded = list(out.extractor.body), []
-        for layer in layers:
+        owner = out.block if self.cfg.architecture == "block" else out.extractor
+        folded: list[nn.Module] = []
+        for layer in owner.body:
             if isinstance(layer, nn.BatchNorm2d) and folded and isinstance(folded[-1], nn.Conv2d):
                 folded[-1] = fuse_conv_bn_eval(folded[-1], layer)
             else:
                 folded.append(layer)
-        out.extractor.body = nn.Sequential(*folded)
+        owner.body = nn.Sequential(*folded)
         return out
 
     def set_label_stats(self, mean_m: float, std_m: float) -> None:

@@ -65,5 +65,5 @@ def load_weights(path: Path | str | None = None, *, device: str = "cpu") -> Load
     path = Path(path) if path else shipped_weights_path()
     # manifests from before row whitening describe models without it
     model, doc = common.load_state(path, WEIGHTS, config_cls=ModelConfig, build=GprOdomNet, device=device,
-                                   absent={"whiten_rows": False})
+                                   absent={"whiten_rows": False, "architecture": "paper"})
     return LoadedWeights(path=path, model=model, manifest=doc)

@@ -60,8 +60,8 @@ def build_pair(
     Used by batch and streaming alike; prev is the first W traces, curr the last W.
     """
     W, k = cfg.window_traces, cfg.pair_step_traces
-    prev = np.ascontiguousarray(block[:W].T, dtype=np.float32)
-    curr = np.ascontiguousarray(block[k : k + W].T, dtype=np.float32)
+    prev = np.ascontiguousarray(chain.window_chain(block[:W].T, cfg), dtype=np.float32)
+    curr = np.ascontiguousarray(chain.window_chain(block[k : k + W].T, cfg), dtype=np.float32)
     prev.setflags(write=False)
     curr.setflags(write=False)
     t = np.asarray(t_block_ns, dtype=np.int64)

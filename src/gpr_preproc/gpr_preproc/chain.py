@@ -9,7 +9,9 @@ Order (paper §III-B, DESIGN §3), for raw counts ``(N, S)`` of one gap-free seg
    It comes after zero-time so that the airwave bands it removes are aligned;
 3. ``back_chain`` (per trace): SEC gain, wavelet denoising;
 4. Gaussian smoothing along the track (sigma in traces);
-5. ``depth_chain`` (per trace): optional linear resampling of depth to R rows.
+5. ``depth_chain`` (per trace): optional linear resampling of depth to R rows;
+6. ``window_chain`` (per output window): with ``wavelet_mode: window`` the 2-D BayesShrink
+   denoising instead of step 3's per-trace one.
 
 Along-track steps (2, 4) are centred, so trace i is final only once trace i + r has arrived:
 the look-ahead is ``r_background + r_gauss`` traces, with ``r_background = (B - 1) / 2`` when
@@ -112,11 +114,19 @@ def back_chain(x: np.ndarray, cfg: PreprocConfig) -> np.ndarray:
     """Per-trace steps between background removal and the Gaussian. ``(..., S) -> (..., S)``."""
     if cfg.sec_enabled:
         x = filters.sec_gain(x, a=cfg.sec_a, b=cfg.sec_b, threshold_sample=cfg.sec_threshold_sample)
-    if cfg.wavelet_enabled:
+    if cfg.wavelet_enabled and cfg.wavelet_mode == "trace":
         x = filters.wavelet_denoise(
             x, wavelet=cfg.wavelet_name, level=cfg.wavelet_level, threshold_scale=cfg.wavelet_threshold_scale
         )
     return x
+
+
+def window_chain(window: np.ndarray, cfg: PreprocConfig) -> np.ndarray:
+    """Per-window steps, on each output window ``(R, W) -> (R, W)``: the 2-D wavelet denoising of
+    ``wavelet_mode: window``, else the window unchanged."""
+    if cfg.wavelet_enabled and cfg.wavelet_mode == "window":
+        return filters.bayes_shrink_2d(window, wavelet=cfg.wavelet_2d_name, level=cfg.wavelet_2d_level)
+    return window
 
 
 def depth_chain(x: np.ndarray, cfg: PreprocConfig) -> np.ndarray:

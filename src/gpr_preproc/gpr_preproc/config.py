@@ -18,8 +18,9 @@ from gpr_common.errors import ConfigError
 BUTTER_KINDS = ("bandpass", "lowpass", "highpass")
 FIR_WINDOWS = ("triang", "hamming", "hann", "blackman", "boxcar")
 ZERO_TIME_MODES = ("trace", "segment")
+WAVELET_MODES = ("trace", "window")
 ZERO_TIME_PICKS = ("abs_peak", "first_negative", "first_positive")
-WAVELETS = ("haar", "db2", "db4", "db6", "sym4", "sym6", "sym8", "coif2")
+WAVELETS = ("haar", "db1", "db2", "db4", "db6", "sym4", "sym6", "sym8", "coif2")
 SITES = ("gates_g", "nsh_b", "nsh_h")
 
 
@@ -119,7 +120,14 @@ class PreprocConfig(Config):
     )
 
     # --- wavelet denoising ---
-    wavelet_enabled: bool = param(True, "per-trace wavelet soft-threshold denoising (universal threshold)")
+    wavelet_enabled: bool = param(True, "wavelet soft-threshold denoising")
+    wavelet_mode: str = param(
+        "trace", "trace: each trace in 1-D with the universal threshold (wavelet_name, wavelet_level); window: "
+        "each output window in 2-D with BayesShrink (wavelet_2d_name, wavelet_2d_level), as the CMU-GPR "
+        "utilities denoise a B-scan, after the Gaussian", choices=WAVELET_MODES,
+    )
+    wavelet_2d_name: str = param("db1", "window mode: PyWavelets wavelet", choices=WAVELETS)
+    wavelet_2d_level: int = param(3, "window mode: decomposition levels", unit="-", lo=1, hi=10)
     wavelet_name: str = param("db4", "PyWavelets wavelet", choices=WAVELETS)
     wavelet_level: int = param(3, "decomposition levels", unit="-", lo=1, hi=10)
     wavelet_threshold_scale: float = param(

@@ -232,6 +232,27 @@ def wavelet_matrices(n_samples: int, wavelet: str, level: int) -> tuple[np.ndarr
     return analysis, synthesis, sizes[0], sizes[-1]
 
 
+def bayes_shrink_2d(image: np.ndarray, *, wavelet: str = "db1", level: int = 3) -> np.ndarray:
+    """2-D wavelet denoising of one B-scan image ``(R, W) -> (R, W)`` with BayesShrink, as the CMU-GPR
+    utilities denoise a whole B-scan: ``pywt.wavedec2`` (symmetric extension), the noise
+    ``sigma = median(|d|) / 0.6745`` of the finest diagonal details, then for every detail subband the
+    soft threshold ``sigma^2 / sigma_x`` with ``sigma_x^2 = max(mean(c^2) - sigma^2, 0)`` (the whole
+    subband's largest |c| where sigma_x is 0: nothing there is signal); the approximation is kept.
+    """
+    x = np.asarray(image, dtype=np.float64)
+    coeffs = pywt.wavedec2(x, wavelet, mode="symmetric", level=level)
+    sigma = float(np.median(np.abs(coeffs[-1][2]))) / 0.6745
+    out = [coeffs[0]]
+    for details in coeffs[1:]:
+        shrunk = []
+        for c in details:
+            sigma_x = np.sqrt(max(float(np.mean(c * c)) - sigma * sigma, 0.0))
+            t = sigma * sigma / sigma_x if sigma_x > 0 else float(np.max(np.abs(c)))
+            shrunk.append(np.sign(c) * np.maximum(np.abs(c) - t, 0.0))
+        out.append(tuple(shrunk))
+    return pywt.waverec2(out, wavelet, mode="symmetric")[: x.shape[0], : x.shape[1]]
+
+
 def wavelet_denoise(
     traces: np.ndarray, *, wavelet: str = "db4", level: int = 3, threshold_scale: float = 1.0
 ) -> np.ndarray:

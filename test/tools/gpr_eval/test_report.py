@@ -144,7 +144,7 @@ def test_the_reading_diagnostics_are_computed_from_the_pairs_by_their_definition
         assert row["wheel_encoder"]["standstill_mean_cm"] == pytest.approx(
             100 * np.mean(np.abs(p.wheel_m[standing])), abs=1e-3)
     model = doc["displacement_rmse_cm"]["overall"]["model_based"]
-    err = (p.model_signed_m - p.true_m)[p.valid]
+    err = (p.reader_signed_m("model_based") - p.true_m)[p.valid]
     assert model["rmse_cm"] == pytest.approx(100 * np.sqrt(np.mean(err**2)), rel=1e-5)
 
 

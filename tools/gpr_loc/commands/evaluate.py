@@ -60,6 +60,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gpr-latency", type=float, default=d.gpr_latency_s, metavar="S",
                         help="modelled inference + transport latency of a GPR observation "
                         f"(default {d.gpr_latency_s:g} s)")
+    parser.add_argument("--no-model-based-reader", action="store_true",
+                        help="do not run the model-based reader (its Table I rows; it costs ~25 ms per pair)")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                         help="sequences evaluated in parallel (default: 2, or 1 on a 1-core machine)")
     parser.add_argument("--online", action="store_true",
@@ -107,7 +109,8 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--jobs {args.jobs}: must be at least 1")
     if args.online_rate <= 0:
         raise ConfigError(f"--online-rate {args.online_rate}: must be positive")
-    ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency)
+    ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency,
+                    model_based_reader=not args.no_model_based_reader)
     config = PipelineConfig.from_params_file(args.params, ev) if args.params else PipelineConfig(eval=ev)
     paths = ModelPaths(odom=args.odom_weights, saliency_dir=args.saliency_weights_dir)
     if args.sequences:

@@ -58,9 +58,12 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _odom_arguments(p: argparse.ArgumentParser) -> None:
-    from gpr_odom.config import TrainConfig
+    from gpr_odom.config import ARCHITECTURES, ModelConfig, TrainConfig
 
     d = TrainConfig()
+    p.add_argument("--architecture", choices=ARCHITECTURES, default=ModelConfig().architecture,
+                   help="paper: the paper's dissimilarity and similarity paths (the shipped reader); block: one CNN "
+                        f"over the pair's traces in squared time (default {ModelConfig().architecture})")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="weights file to write (default: the shipped weights, "
                         "src/gpr_odom/gpr_odom/weights/odomnet.pt)")
@@ -73,6 +76,7 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--benchmark", type=Path, default=None, metavar="YAML",
                    help="benchmark file (default: gpr_sim's)")
     p.add_argument("--sites", nargs="+", default=None, metavar="SITE", help="train on these sites only")
+    add_params_argument(p)
     p.add_argument("--epochs", type=int, default=d.epochs, help=f"most epochs (default {d.epochs})")
     p.add_argument("--seed", type=int, default=d.seed, help=f"training seed (default {d.seed})")
     p.add_argument("--batch-size", type=int, default=d.batch_size,
@@ -94,6 +98,24 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default=d.device,
                    help="auto: cuda when present, else cpu (default auto)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def add_params_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="the graph's parameters YAML whose gpr_preproc section the training data is preprocessed "
+                        "with (its fields that differ from the defaults change every site's preset; default: none)")
+
+
+def preproc_overrides(path: Path | None) -> dict:
+    """The gpr_preproc fields a parameters file sets to other than their defaults (empty without a file)."""
+    if path is None:
+        return {}
+    from gpr_loc.params import load_params_file
+    from gpr_preproc.config import PreprocConfig
+
+    section = load_params_file(path).get("gpr_preproc")
+    defaults = PreprocConfig().to_mapping()
+    return {k: v for k, v in (section.to_mapping() if section else {}).items() if v != defaults[k]}
 
 
 def _benchmark_folders(args: argparse.Namespace) -> tuple[list[Path], dict[str, list[int]]]:
@@ -147,7 +169,8 @@ def _main_odom(args: argparse.Namespace) -> int:
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
                        device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch)
-    mcfg, lcfg, pcfg = ModelConfig(), LabelConfig(), PreprocConfig()
+    overrides = preproc_overrides(args.params)
+    mcfg, lcfg, pcfg = ModelConfig(architecture=args.architecture), LabelConfig(), PreprocConfig(**overrides)
     out = args.out if args.out is not None else shipped_weights_path()
     t0 = time.monotonic()
     if args.data:
@@ -155,7 +178,7 @@ def _main_odom(args: argparse.Namespace) -> int:
     else:
         folders, seeds = _benchmark_folders(args)
     t_data = time.monotonic()
-    pairs = load_pairs(folders, labels=lcfg, progress=not args.no_progress)
+    pairs = load_pairs(folders, labels=lcfg, progress=not args.no_progress, preproc_overrides=overrides)
     val_names = validation_sequences([sp.name for sp in pairs], [sp.site for sp in pairs], tcfg.val_sequences)
     ts = assemble(pairs, sites=mcfg.sites, val_fraction=tcfg.val_fraction, window_traces=pcfg.window_traces,
                   pair_step_traces=pcfg.pair_step_traces, val_sequences=val_names or None)

@@ -29,9 +29,11 @@ DEFAULT_DATA_DIR = Path("data/benchmark")
 
 
 def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
+    from gpr_loc.commands.train import add_params_argument
     from gpr_saliency.config import VARIANTS, SaliencyLabelConfig, SaliencyTrainConfig
 
     d, lab = SaliencyTrainConfig(), SaliencyLabelConfig()
+    add_params_argument(p)
     p.add_argument(
         "--report",
         action="store_true",
@@ -277,8 +279,10 @@ def _train(args: argparse.Namespace) -> int:
     )
     progress = not args.no_progress
     t0 = time.monotonic()
+    from gpr_loc.commands.train import preproc_overrides
+
     folders, seeds = split_folders(args, "train")
-    pairs = load_pairs(folders, progress=progress)
+    pairs = load_pairs(folders, progress=progress, preproc_overrides=preproc_overrides(args.params))
     t_pairs = time.monotonic()
     print(f"{len(folders)} sequences, {sum(len(sp) for sp in pairs)} pairs built in {t_pairs - t0:.0f} s")
     cached = (
@@ -407,8 +411,10 @@ def _report(args: argparse.Namespace) -> int:
     from gpr_saliency.weights import read_manifest
 
     t0 = time.monotonic()
+    from gpr_loc.commands.train import preproc_overrides
+
     folders, _ = split_folders(args, "test")
-    pairs = load_pairs(folders, progress=not args.no_progress)
+    pairs = load_pairs(folders, progress=not args.no_progress, preproc_overrides=preproc_overrides(args.params))
     gates = {
         v: SaliencyGate.from_file(_weights_path(args, v), variant=v, num_threads=args.threads)
         for v in args.variants
