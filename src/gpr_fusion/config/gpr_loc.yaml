@@ -69,9 +69,15 @@ gpr_preproc:
     sec_b: 0.7
     # SEC gain is held flat after this sample [sample]; range 0..4095; default 80
     sec_threshold_sample: 80
-    # per-trace wavelet soft-threshold denoising (universal threshold); default true
+    # wavelet soft-threshold denoising; default true
     wavelet_enabled: true
-    # PyWavelets wavelet; one of haar|db2|db4|db6|sym4|sym6|sym8|coif2; default db4
+    # trace: each trace in 1-D with the universal threshold (wavelet_name, wavelet_level); window: each output window in 2-D with BayesShrink (wavelet_2d_name, wavelet_2d_level), as the CMU-GPR utilities denoise a B-scan, after the Gaussian; one of trace|window; default trace
+    wavelet_mode: trace
+    # window mode: PyWavelets wavelet; one of haar|db1|db2|db4|db6|sym4|sym6|sym8|coif2; default db1
+    wavelet_2d_name: db1
+    # window mode: decomposition levels [-]; range 1..10; default 3
+    wavelet_2d_level: 3
+    # PyWavelets wavelet; one of haar|db1|db2|db4|db6|sym4|sym6|sym8|coif2; default db4
     wavelet_name: db4
     # decomposition levels [-]; range 1..10; default 3
     wavelet_level: 3

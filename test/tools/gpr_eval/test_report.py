@@ -72,7 +72,9 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
         assert set(doc[key]) == {site, "overall"}
     assert set(doc["weighted_ate_m"]["overall"]) == set(MODES)
     for row in doc["displacement_rmse_cm"].values():
-        assert set(row) == {"odomnet", "hvs", "hv", "hs", "vs", "model_based", "model_based_read", "wheel_encoder"}
+        assert set(row) == {"odomnet", "odomnet_paper", "hvs", "hv", "hs", "vs", "model_based", "model_based_read",
+                            "wheel_encoder"}
+        assert row["odomnet_paper"] == row["odomnet"]  # the shipped reader has the paper's architecture
         assert all({"rmse_cm", "kept_fraction"} <= set(cell) for cell in row.values())
         assert row["odomnet"]["kept_fraction"] == 1.0 and 0.0 < row["hvs"]["kept_fraction"] < 1.0
     for row in doc["odometry_bias_pct"].values():
@@ -134,7 +136,7 @@ def test_the_reading_diagnostics_are_computed_from_the_pairs_by_their_definition
     moving, standing = p.valid & (true >= 0.05), p.valid & (true < 0.01)
     kept = moving & p.salient["hvs"]
     row = doc["odometry_reading"]["overall"]
-    assert set(row) == {"odomnet", "model_based", "wheel_encoder"}
+    assert set(row) == {"odomnet", "odomnet_paper", "model_based", "wheel_encoder"}
     est = np.abs(p.signed_m)
     tc = true[moving] - true[moving].mean()
     assert row["odomnet"]["slope_all"] == pytest.approx(np.sum(est[moving] * tc) / np.sum(tc * tc), abs=1e-4)
