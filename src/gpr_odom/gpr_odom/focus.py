@@ -13,15 +13,15 @@ done as an FFT product with a precomputed operator. At the true delta the hyperb
 points: the stack is sparse, and its kurtosis peaks. Scanning a grid of candidates gives a focus
 curve; its peak (refined between grid points) is the reading. The confidence is the peak over the
 kurtosis of the stack along the mirrored parabola at the same candidate (which noise follows as
-well as any, and no diffraction), less 1. This is the velocity analysis of GPR migration, run with the wave
-speed known and the antenna speed unknown.
+well as any, and no diffraction), less 1. This is the velocity analysis of GPR migration, run
+with the wave speed known and the antenna speed unknown.
 
 The block is a pair's prev window followed by the last k traces of curr (``k + W`` traces), less
 its mean trace (flat events carry no speed), each row divided by its own noise level (the SEC gain
 lifts the noise with depth). A block with no diffraction focuses nowhere: its confidence falls
-below a floor measured on noise-only blocks and the reading is "none" (distance 0), which is also
-what a standing cart gives. Only the ratio delta / v is observable, so the reading inherits the wave
-speed's error as a scale error.
+below a floor (chosen on the standing blocks of training sequences) and the reading is "none"
+(distance 0), which is also what a standing cart gives. Only the ratio delta / v is observable,
+so the reading inherits the wave speed's error as a scale error.
 
 Shapes: windows ``(R, W)`` (rows depth samples, columns traces, oldest first); blocks ``(R, N)``.
 """
@@ -68,17 +68,19 @@ class FocusConfig(Config):
     delta_max_m: float = param(0.08, "largest distance per trace scanned", unit="m", lo=1e-4, hi=1.0)
     n_candidates: int = param(32, "candidate distances per trace, log-spaced", unit="-", lo=4, hi=512)
     half_traces: int = param(
-        24, "traces stacked on each side of an apex, the same for every candidate (a smaller stack keeps more "
-        "of the block's own sparsity, so unequal stacks would bias the curve)", unit="traces", lo=1, hi=1024,
+        24, "most traces stacked on each side of an apex (all candidates stack this many with aperture_m 0)",
+        unit="traces", lo=1, hi=1024,
     )
     aperture_m: float = param(
-        0.6, "if > 0, each candidate stacks the traces within this distance of the apex (clipped to "
-        "min_half_traces..half_traces) instead of half_traces for all", unit="m", lo=0.0, hi=5.0,
+        0.6, "each candidate stacks the traces within this distance of the apex, clipped to min_half_traces.."
+        "half_traces (the beam sees about this far; a fast candidate's parabola leaves the image beyond it); "
+        "0 = half_traces for every candidate", unit="m", lo=0.0, hi=5.0,
     )
     min_half_traces: int = param(6, "fewest traces on each side with aperture_m", unit="traces", lo=1, hi=1024)
     confidence_floor: float = param(
         1.0, "a reading whose confidence (the focus peak over the mirrored stack's kurtosis there, less 1) is "
-        "below this is 'none' (distance 0); noise-only blocks stay below it", unit="-", lo=0.0, hi=100.0,
+        "below this is 'none' (distance 0); chosen so that the standing blocks of training sequences stay "
+        "below it", unit="-", lo=0.0, hi=100.0,
     )
 
     def __post_init__(self) -> None:

@@ -172,10 +172,10 @@ class BlockReader(nn.Module):
 
 class GprOdomNet(nn.Module):
     """The distance travelled between the window stamps of a pair, by one of two architectures
-    (``cfg.architecture``): ``paper`` (the shipped reader), the paper's shared extractor -> dissimilarity path (|f1 - f2| with
-    attention) and similarity path (cosine similarity of the two windows' high-level features) ->
-    pooled, concatenated -> fully connected regression; ``block``, `BlockReader` over the pair's
-    traces in squared time.
+    (``cfg.architecture``): ``paper`` (the shipped reader), the paper's shared extractor ->
+    dissimilarity path (|f1 - f2| with attention) and similarity path (cosine similarity of the two
+    windows' high-level features) -> pooled, concatenated -> fully connected regression; ``block``,
+    `BlockReader` over the pair's traces in squared time.
 
     Shape:
         prev, curr: ``(B, R, W)`` float32 windows, rows depth, columns traces (oldest first),

@@ -1,8 +1,13 @@
 """The gpr_preproc configuration: the filter chain, the windows and pairs, gap handling.
 
-Every filter step has a ``<step>_enabled`` switch. Time in the SEC gain is the sample index
-(see `gpr_preproc.filters.sec_gain_curve`), as in the CMU-GPR utilities, so the site presets
-``a`` [1/sample], ``b`` [-] and ``thresh`` [sample] apply unchanged.
+Every filter step has a ``<step>_enabled`` switch. Time in the SEC gain is the sample index of
+the zero-time-shifted trace (see `gpr_preproc.filters.sec_gain_curve`), as in the CMU-GPR
+utilities, and the site presets ``a`` [1/sample], ``b`` [-] and ``thresh`` [sample] are theirs.
+The presets mean the same gain at the same depth only with the utilities' origin as well
+(``zero_time_pick: first_negative``, ``zero_time_sample: 0``: the mean trace's first negative
+air-wave lobe at row 0). With the defaults (the first positive lobe at sample 10) that lobe sits
+at sample 14-15 on the generated sites, so a given depth gets the gain of a sample index 14-15
+higher (on nsh_b 2.6-3.6 times the utilities' gain at their samples 10-60).
 """
 
 from __future__ import annotations

@@ -193,7 +193,8 @@ def sec_gain_curve(n_samples: int, *, a: float, b: float, threshold_sample: int)
     """``(S,)`` SEC gain ``g(t) = t**b * exp(a*t)`` with t = sample index n (0, 1, ...).
 
     Time is the sample index, as in the CMU-GPR utilities (a in 1/sample), counted from the
-    first sample of the (zero-time corrected) trace; for n > threshold_sample the gain is held
+    first sample of the (zero-time corrected) trace, so what a sample index means in two-way time
+    depends on the zero-time convention (see `gpr_preproc.config`); for n > threshold_sample the gain is held
     at g(threshold_sample). With b > 0 the gain of sample 0 is 0; with b = 0 it is 1.
     """
     t = np.minimum(np.arange(n_samples, dtype=np.float64), float(threshold_sample))
