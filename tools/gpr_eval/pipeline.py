@@ -248,7 +248,14 @@ def prepare_sequence(
 
         t0 = time.perf_counter()
         focus = FocusConfig.for_site(seq.site)
-        readers["model_based"], _ = read_pairs(prev, curr, pcfg.pair_step_traces, focus)
+        # its own pairs, without the along-track Gaussian: the smoothing blurs the steep limbs of fast motion
+        # (on the val split it cut the pairs it reads from 49 % to 39 % and raised their RMSE from 5.3 to 8.4 cm)
+        sharp = pcfg.replace(gauss_enabled=False)
+        own = make_pairs(seq.gpr.t_ns, seq.gpr.counts, sharp, drop_bad=True) if pcfg.gauss_enabled else bscan
+        if [p.t_prev_ns for p in own] != [p.t_prev_ns for p in bscan]:
+            raise EvalError(f"{seq.name}: the model-based reader's pairs are not the graph's")
+        readers["model_based"], _ = read_pairs(np.stack([p.prev for p in own]), np.stack([p.curr for p in own]),
+                                               pcfg.pair_step_traces, focus)
         models["model_based"] = f"focus:{focus.wave_speed_mpns:g}mpns"
         stage["model_based"] = time.perf_counter() - t0
     if "odom" in models and odom.model.cfg.architecture == "paper":  # Table I's row of the paper's architecture
