@@ -47,6 +47,10 @@ CONFIGS = {
         window_traces=16, pair_step_traces=4, zero_time_mode="segment", zero_time_traces=12,
         zero_time_pick="first_negative", zero_time_sample=0,
     ),
+    "window_wavelet_dataset_zero_time": PreprocConfig(
+        window_traces=16, pair_step_traces=4, wavelet_mode="window", zero_time_pick="first_negative",
+        zero_time_sample=0,
+    ),
     "segment_zero_time_with_background": PreprocConfig(
         window_traces=16, pair_step_traces=4, zero_time_mode="segment", zero_time_traces=16,
         background_enabled=True, background_traces=5,
