@@ -14,7 +14,7 @@ RMSE and bias on the constant-speed pairs, those whose label (the track distance
 centres) is within 1 cm of the mean distance per k traces over the pair's whole k + W-trace span;
 and the wave-speed floor on the kept pairs: the bias of an ideal reader of the hyperbolas, which sees
 the speed relative to the local wave speed (truth sidecar) and converts it with the site's mean, i.e.
-sum(true * mean / local) / sum(true) - 1 (DESIGN.md section 5: what no GPR odometry can remove);
+sum(true * mean / local) / sum(true) - 1 (what no GPR odometry can remove);
 and the noise share of the kept pairs' bias: the expected |bias| that the per-pair scatter alone
 gives, once each sequence's own bias is taken out (block sums of 16 consecutive kept pairs, so that
 the errors of overlapping windows count together; sqrt(2 / pi) times the standard deviation);

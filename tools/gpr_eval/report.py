@@ -420,7 +420,7 @@ def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
         gb_kept, gb_all, wb = b.get("gpr"), b.get("gpr_all_pairs"), b.get("wheel_encoder")
         if gb_all is not None and wb is not None and gb_all >= wb:
             why.append("on all pairs, the ones continuous fusion uses, GPR's scale bias is not below the encoder's, so "
-                       "fusing them cannot be expected to cut the encoder's drift (DESIGN section 5)")
+                       "fusing them cannot be expected to cut the encoder's drift")
         if not o["intermittent_below_continuous"]:
             if kept_c is not None and all_c is not None and kept_c >= all_c:
                 why.append("the gate does not keep the more accurate pairs here")

@@ -1,6 +1,6 @@
 """The fusion configuration: one frozen dataclass, every field documented with unit and range.
 
-Noise defaults are the Xsens MTi-30 figures of DESIGN.md §3 (continuous-time densities).
+Noise defaults are the Xsens MTi-30 data-sheet figures (continuous-time densities).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The chain of steps, split where the along-track filters sit, and the look-ahead they cost.
 
-Order (paper §III-B, DESIGN §3), for raw counts ``(N, S)`` of one gap-free segment:
+Order (the paper's §III-B, after the CMU-GPR utilities), for raw counts ``(N, S)`` of one gap-free segment:
 
 1. ``front_chain`` (per trace): counts → mV, dewow, Butterworth, FIR band-pass (forward and
    backward), all linear and applied as one cached matrix, then zero-time correction (per trace,
