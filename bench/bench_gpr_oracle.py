@@ -1,10 +1,11 @@
 """Analysis: what GPR quality the fusion graph needs to cut the wheel encoder's drift.
 
-Run: ``python bench/bench_gpr_oracle.py [--biases 0 0.01 0.03 0.05] [--noises 0 0.05 0.1]
+Run: ``python bench/bench_gpr_oracle.py [--split val] [--biases 0 0.01 0.03 0.05] [--noises 0 0.05 0.1]
 [--graph old:wheel_scale_state=false --graph new:wheel_scale_state=true] [--out /tmp/oracle.json]``
-(from the repository root; the benchmark's test split, generated into data/benchmark when missing).
+(from the repository root; the benchmark's test split, or ``--split``, generated into data/benchmark
+when missing).
 
-Every test sequence is prepared once (preprocessing and both networks; cached in ``--cache``).
+Every sequence is prepared once (preprocessing and both networks; cached in ``--cache``).
 Then, per graph variant (``NAME:field=value,...`` over `FusionConfig`), it runs IMU+WE once and
 continuous fusion with every oracle (``EvalConfig.gpr_source: oracle``: each pair's total-station
 label times ``1 + bias`` plus white noise of std ``noise``, reported with that variance), plus
@@ -37,20 +38,22 @@ def _parse_graph(text: str) -> tuple[str, dict[str, object]]:
     return name, fields
 
 
-def _test_folders(data_dir: Path) -> list[Path]:
+def _split_folders(data_dir: Path, split: str) -> list[Path]:
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name, simulate_to
 
     out = []
-    for entry in load_benchmark().select(split="test"):
+    for entry in load_benchmark().select(split=split):
         folder = data_dir / sequence_name(entry.config())
         out.append(folder if folder.is_dir() else simulate_to(data_dir, entry.config()))
     return out
 
 
 def _prepared(folders: list[Path], cache: Path) -> list:
+    from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import PipelineConfig, prepare_sequence
 
+    config = PipelineConfig(eval=EvalConfig(model_based_reader=False))  # its rows are not used here
     names = [f.name for f in folders]
     if cache.is_file():
         with cache.open("rb") as fh:
@@ -60,7 +63,7 @@ def _prepared(folders: list[Path], cache: Path) -> list:
     out = []
     for f in folders:
         print(f"preparing {f.name}", file=sys.stderr)
-        out.append(dataclasses.replace(prepare_sequence(f, PipelineConfig()), bscan=[]))
+        out.append(dataclasses.replace(prepare_sequence(f, config), bscan=[]))
     with cache.open("wb") as fh:
         pickle.dump(out, fh)
     return out
@@ -114,6 +117,7 @@ def main() -> None:
                         help="a fusion graph variant (repeatable; default: the current defaults, 'default:')")
     parser.add_argument("--no-network", action="store_true", help="skip the network rows")
     parser.add_argument("--no-reference", action="store_true", help="skip the wheel-corrected reference rows")
+    parser.add_argument("--split", choices=("val", "test"), default="test", help="benchmark split (default test)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"))
     parser.add_argument("--cache", type=Path, default=Path("/tmp/gpr_oracle_prepared.pkl"))
     parser.add_argument("--out", type=Path, default=Path("/tmp/gpr_oracle.json"))
@@ -123,7 +127,7 @@ def main() -> None:
     from gpr_eval.pipeline import PipelineConfig
     from gpr_fusion import FusionConfig
 
-    prepared = _prepared(_test_folders(args.data_dir), args.cache)
+    prepared = _prepared(_split_folders(args.data_dir, args.split), args.cache)
     rows: list[dict] = []
 
     def row(graph: str, source: str, mode: str, result: dict, **extra: float) -> None:

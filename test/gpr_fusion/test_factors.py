@@ -117,3 +117,24 @@ def test_alpha_is_the_position_of_the_stamp_in_the_interval():
     assert interpolation_alpha(400, 100, 300) == 1.0
     with pytest.raises(ValueError):
         interpolation_alpha(1, 5, 5)
+
+
+@pytest.mark.parametrize("kernel", ["huber", "cauchy"])
+def test_a_robust_gpr_factor_costs_like_gaussian_inside_its_threshold_and_less_beyond(kernel):
+    values = _values(np.random.default_rng(3))
+    plain = gpr_speed_factor((X(0), X(1)), (V(0), V(1)), 0.5, 0.0, 0.1)
+    robust = gpr_speed_factor((X(0), X(1)), (V(0), V(1)), 0.5, 0.0, 0.1, robust=(kernel, 1.345))
+    u = plain.unwhitenedError(values)[0]
+    near = gpr_speed_factor((X(0), X(1)), (V(0), V(1)), 0.5, u - 0.05, 0.1, robust=(kernel, 1.345))
+    near_plain = gpr_speed_factor((X(0), X(1)), (V(0), V(1)), 0.5, u - 0.05, 0.1)
+    r = abs(u) / 0.1  # residual in sigmas
+    assert r > 3.0
+    assert near.error(values) == pytest.approx(near_plain.error(values), rel=0.1)  # half a sigma off
+    assert robust.error(values) < 0.6 * plain.error(values)
+    if kernel == "huber":
+        assert robust.error(values) == pytest.approx(1.345 * r - 1.345**2 / 2, rel=1e-6)
+
+
+def test_an_unknown_robust_kernel_is_refused():
+    with pytest.raises(ValueError, match="robust kernel"):
+        gpr_speed_factor((X(0), X(1)), (V(0), V(1)), 0.5, 0.0, 0.1, robust=("tukey", 4.0))

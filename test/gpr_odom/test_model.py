@@ -93,7 +93,9 @@ def test_a_few_pairs_are_overfitted_to_millimetres_in_a_few_hundred_steps(small_
     target = torch.tensor([0.05, 0.12, 0.2, 0.26, 0.33, 0.4])
     site = torch.zeros(6, dtype=torch.long)
     model.set_label_stats(float(target.mean()), float(target.std()))
-    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    # at lr 1e-2 Adam circles the RMSE's minimum (the paper architecture: 7.6 mm after 400 steps on
+    # this 2-core machine, 2.6 after 800); at 5e-3 both architectures are under 2 mm after 400
+    opt = torch.optim.Adam(model.parameters(), lr=5e-3)
     first = None
     for _ in range(400):
         loss = torch.sqrt(torch.mean((model(prev, curr, site) - target) ** 2))

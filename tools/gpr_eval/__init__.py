@@ -2,7 +2,7 @@
 
     from gpr_eval import PipelineConfig, evaluate_sequence, weighted_ate
     result = evaluate_sequence("data/benchmark/1603548316-215059637-nsh_h-cmu-gpr")
-    result.modes["intermittent"].ate.ate_m      # ATE [m] of the smoothed trajectory
+    result.modes["intermittent"].ate.ate_m      # ATE [m] of the final trajectory
 
 Modules: `pipeline` (one folder, three modes), `feed` (what the fusion node receives, and
 when), `pairs` (B-scan pairs: emission, direction, GPR observations), `ate` (ATE, Weighted-ATE,

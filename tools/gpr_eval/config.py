@@ -54,6 +54,11 @@ class EvalConfig(Config):
         "distances and scores: a score at the threshold decides the same way); false batches them (faster; "
         "differences of ~1e-7). The ablation gates are always batched",
     )
+    final_trajectory: str = param(
+        "batch", "the trajectory Table II scores: batch (Levenberg-Marquardt over every factor of the run, from "
+        "the online estimate: `gpr_fusion.batch`) or fixed_lag (the smoother's history, stitched from estimates "
+        "frozen as they left the window)", choices=("batch", "fixed_lag"),
+    )
     max_interp_gap_s: float = param(
         0.5, "ATE: a ground-truth stamp is matched only when the trajectory has poses less than this far "
         "apart around it (no interpolation across holes)", unit="s", lo=0.01, hi=60.0,

@@ -16,8 +16,8 @@ The node graph during a replay, as seen from the fusion node:
   stamp: the message carries nothing else;
 - every update whose stamp is newer than the last published one becomes one ``/odometry``.
 
-`run_fusion` plays this and returns the published (causal) trajectory and the smoothed
-keyframe history at the end.
+`run_fusion` plays this and returns the published (causal) trajectory and the final one (the
+batch solve of every factor the estimator received, or its fixed-lag history).
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import numpy as np
 from gpr_eval.config import EvalConfig
 from gpr_eval.errors import SequenceError
 from gpr_fusion import FusionConfig, FusionEstimator, TrajectoryHistory
+from gpr_fusion.batch import BatchResult, batch_trajectory
 
 # Event kinds; at equal stamps they are handled in this order (bag topics sort by name).
 _TRACE, _GROUND_TRUTH, _IMU, _WHEEL, _GPR = range(5)
@@ -90,15 +91,18 @@ class FusionRun:
     """What one fusion run published and kept.
 
     ``causal_t_ns`` (U,), ``causal_p_m`` (U, 3), ``causal_quat_xyzw`` (U, 4): every published
-    /odometry; ``update_ms`` (U,) the estimator's update time of each; ``smoothed``: the
-    keyframe history at the end (final where marginalised, smoothed inside the window).
+    /odometry; ``update_ms`` (U,) the estimator's update time of each; ``final``: the final
+    trajectory (`EvalConfig.final_trajectory`: the batch solve of the run's factors, or the
+    fixed-lag smoother's history at the end); ``batch``: how the batch solve went (None for
+    fixed_lag).
     """
 
     causal_t_ns: np.ndarray
     causal_p_m: np.ndarray
     causal_quat_xyzw: np.ndarray
     update_ms: np.ndarray
-    smoothed: TrajectoryHistory
+    final: TrajectoryHistory
+    batch: BatchResult | None
     counters: dict[str, int]
     resets: list[tuple[int, str]] = field(default_factory=list)
     gpr_fed: int = 0
@@ -132,7 +136,7 @@ def run_fusion(
     if streams.imu_t_ns.size == 0:
         raise SequenceError("run_fusion: the sequence has no IMU samples")
     t_all, kinds, idx = _events(streams, gpr)
-    est = FusionEstimator(fusion)
+    est = FusionEstimator(fusion, record_graph=cfg.final_trajectory == "batch")
     clock_ns = int(round(cfg.clock_period_s * 1e9))
     period_ns = int(round(cfg.fusion_timer_period_s * 1e9))
     accel, gyro = streams.accel_mps2, streams.gyro_radps
@@ -170,6 +174,7 @@ def run_fusion(
             est.add_wheel(t, wheel_v[i], wheel_var[i])
         elif kind == _GPR:
             est.add_gpr(g_mid[i], g_mid[i], g_v[i], g_var[i])
+    batch = batch_trajectory(est) if cfg.final_trajectory == "batch" else None
     wall_s = time.perf_counter() - wall0
     n = len(out_t)
     return FusionRun(
@@ -177,7 +182,8 @@ def run_fusion(
         causal_p_m=np.array(out_p).reshape(n, 3),
         causal_quat_xyzw=np.array(out_q).reshape(n, 4),
         update_ms=np.array(out_ms),
-        smoothed=est.history(),
+        final=batch.history if batch is not None else est.history(),
+        batch=batch,
         counters=est.counters,
         resets=[(r.t_ns, r.reason) for r in est.resets],
         gpr_fed=len(gpr),

@@ -5,8 +5,8 @@ used (`graph_params`): the site's preprocessing preset, the gate variant, the od
 and ``gate`` (true only for intermittent fusion), the fusion node's ``use_gpr`` (false for
 IMU+WE). `gpr_loc.online.run_online` replays the bag (every node its own process) and records
 /odometry; its ATE is computed exactly as the offline one, on the published trajectory, and
-set beside the offline published trajectory's ATE (``ate_m_offline``; the offline smoothed
-one is ``ate_m_offline_smoothed``).
+set beside the offline published trajectory's ATE (``ate_m_offline``; the offline final
+one is ``ate_m_offline_final``).
 """
 
 from __future__ import annotations
@@ -103,7 +103,7 @@ def online_check(
             "rate": float(rate),
             "ate_m_online": _finite(online.ate_m),
             "ate_m_offline": _finite(off.ate_causal.ate_m),
-            "ate_m_offline_smoothed": _finite(off.ate.ate_m),
+            "ate_m_offline_final": _finite(off.ate.ate_m),
             "relative_difference": _finite(diff),
             "within_5pct": bool(abs(diff) <= TOLERANCE) if diff == diff else False,
             "odometry_messages_online": int(t_ns.size),

@@ -138,7 +138,7 @@ class PreparedSequence:
 
 @dataclass(frozen=True, eq=False)
 class ModeResult:
-    """One mode's fusion run and its ATEs (smoothed history and published trajectory)."""
+    """One mode's fusion run and its ATEs (final and published trajectory)."""
 
     mode: str
     run: FusionRun
@@ -331,7 +331,7 @@ def evaluate_prepared(
         run = run_fusion(prepared.streams, gpr, cfg.fusion_for(mode), ev)
         stage[f"fusion_{mode}"] = run.wall_s
         t0 = time.perf_counter()
-        h = run.smoothed
+        h = run.final
         ate = position_ate(h.t_ns, h.p_odom_m, prepared.gt_t_ns, prepared.gt_p_m,
                            max_gap_s=ev.max_interp_gap_s, min_matched=ev.min_matched)
         causal = position_ate(run.causal_t_ns, run.causal_p_m, prepared.gt_t_ns, prepared.gt_p_m,

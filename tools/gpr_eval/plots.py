@@ -1,6 +1,6 @@
 """Figures of an evaluation (matplotlib, Agg): trajectories, ATE over time, B-scan pairs and gates.
 
-Per sequence: ``trajectory_<name>.png`` (each mode's smoothed trajectory, SE(3)-aligned, on the
+Per sequence: ``trajectory_<name>.png`` (each mode's final trajectory, SE(3)-aligned, on the
 total-station track), ``ate_<name>.png`` (position error over time per mode, with the gate
 decisions along the track below) and ``pairs_<name>.png`` (salient and feature-sparse B-scan
 pairs with their scores). For the whole run: ``weighted_ate.png`` (Table II as bars).
@@ -32,14 +32,14 @@ def _save(fig, path: Path) -> Path:  # noqa: ANN001 - a matplotlib Figure
 
 
 def plot_trajectories(result, out_dir: Path) -> Path:  # noqa: ANN001 - gpr_eval.pipeline.SequenceResult
-    """Ground truth and every mode's smoothed trajectory (aligned to it) seen from above."""
+    """Ground truth and every mode's final trajectory (aligned to it) seen from above."""
     fig, ax = plt.subplots(figsize=(7.5, 6.0), layout="constrained")
     ax.plot(result.gt_p_m[:, 0], result.gt_p_m[:, 1], ".", color="black", ms=2, label="total station")
     for mode in MODES:
         if mode not in result.modes:
             continue
         m = result.modes[mode]
-        p = m.ate.align(m.run.smoothed.p_odom_m)
+        p = m.ate.align(m.run.final.p_odom_m)
         ax.plot(p[:, 0], p[:, 1], "-", color=COLORS[mode], lw=1.2,
                 label=f"{LABELS[mode]}: ATE {m.ate.ate_m:.3f} m")
     ax.set_aspect("equal", adjustable="datalim")
@@ -52,7 +52,7 @@ def plot_trajectories(result, out_dir: Path) -> Path:  # noqa: ANN001 - gpr_eval
 
 
 def plot_ate_over_time(result, out_dir: Path, *, gate_variant: str = "hvs") -> Path:  # noqa: ANN001
-    """Position error after alignment over time, per mode (smoothed solid, published dashed)."""
+    """Position error after alignment over time, per mode (final solid, published dashed)."""
     fig, (ax, strip) = plt.subplots(2, 1, figsize=(9.0, 5.0), sharex=True, layout="constrained",
                                     gridspec_kw={"height_ratios": [5, 1]})
     t0 = int(result.gt_t_ns[0]) if result.gt_t_ns.size else 0
@@ -65,7 +65,7 @@ def plot_ate_over_time(result, out_dir: Path, *, gate_variant: str = "hvs") -> P
         ax.plot((m.ate_causal.t_ns - t0) * 1e-9, m.ate_causal.error_m, "--", color=COLORS[mode], lw=0.6,
                 alpha=0.7)
     ax.set_ylabel("position error [m]")
-    ax.set_title(f"{result.name}: error after SE(3) alignment (solid: smoothed, dashed: as published)", fontsize=10)
+    ax.set_title(f"{result.name}: error after SE(3) alignment (solid: final, dashed: as published)", fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
     pairs = result.pairs

@@ -3,7 +3,10 @@
 `build_results` turns the per-sequence results into one JSON document:
 
 - ``sequences``: per sequence ``name``, ``site``, ``length_m``, ``duration_s``, ``ate_m`` (the
-  smoothed trajectory) and ``ate_causal_m`` (as published at each update), each mode -> m;
+  final trajectory: the batch solve of the run's factors) and ``ate_causal_m`` (as published at
+  each update), each mode -> m; ``lateral_steps``: mode -> final / published ->
+  ``max_lateral_step_m`` and ``steps_over_10cm`` (`gpr_eval.trajectories`); ``batch``: mode ->
+  the batch solve's iterations, error at the online estimate and at the solution, failure;
 - ``weighted_ate_m`` / ``weighted_ate_causal_m``: per site and ``overall``, mode -> m (eq. 7);
 - ``displacement_rmse_cm``: per site and ``overall``, for ``odomnet`` (all pairs), the gates
   ``hvs`` ``hv`` ``hs`` ``vs`` (the pairs each keeps) and ``wheel_encoder`` (the encoder over
@@ -39,6 +42,7 @@ import numpy as np
 from gpr_eval.ate import weighted_ate
 from gpr_eval.config import GATE_VARIANTS, MODES
 from gpr_eval.errors import ResultsError
+from gpr_eval.trajectories import step_summary
 
 FORMAT = "gpr_eval.results/1"
 SITES = ("gates_g", "nsh_b", "nsh_h")
@@ -96,6 +100,9 @@ def sequence_entry(r) -> dict[str, Any]:  # noqa: ANN001 - gpr_eval.pipeline.Seq
         "duration_s": _num(r.duration_s, 3),
         "ate_m": {m: _num(r.modes[m].ate.ate_m) if m in r.modes else None for m in MODES},
         "ate_causal_m": {m: _num(r.modes[m].ate_causal.ate_m) if m in r.modes else None for m in MODES},
+        "lateral_steps": {m: {"final": step_summary(r.modes[m].ate), "published": step_summary(r.modes[m].ate_causal)}
+                          for m in r.modes},
+        "batch": {m: _batch_entry(r.modes[m].run.batch) for m in r.modes},
         "matched_poses": {m: r.modes[m].ate.n_matched for m in r.modes},
         "gpr_observations": {m: r.modes[m].gpr_observations for m in r.modes},
         "gpr_used": {m: r.modes[m].run.counters.get("gpr_used", 0) for m in r.modes},
@@ -110,6 +117,14 @@ def sequence_entry(r) -> dict[str, Any]:  # noqa: ANN001 - gpr_eval.pipeline.Seq
         "skipped_modes": dict(r.skipped),
         "dropped_csv_rows": r.dropped_rows,
     }
+
+
+def _batch_entry(b) -> dict[str, Any] | None:  # noqa: ANN001 - gpr_fusion.batch.BatchResult or None
+    if b is None:
+        return None
+    return {"iterations": b.iterations, "error_initial": _num(b.error_initial, 3),
+            "error_final": _num(b.error_final, 3),
+            "failure": b.failure}
 
 
 def weighted_table(entries: Sequence[Mapping[str, Any]], key: str = "ate_m") -> dict[str, dict[str, float | None]]:
@@ -500,6 +515,27 @@ def online_markdown(doc: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def steps_line(doc: Mapping[str, Any]) -> str:
+    """One line: lateral steps over 10 cm per trajectory kind, and where final is worse than published."""
+    counts = {"final": [0, 0.0], "published": [0, 0.0]}
+    worse, runs = 0, 0
+    for e in doc.get("sequences", []):
+        for mode, kinds in e.get("lateral_steps", {}).items():
+            for kind, summary in kinds.items():
+                counts[kind][0] += summary["steps_over_10cm"]
+                counts[kind][1] = max(counts[kind][1], summary["max_lateral_step_m"] or 0.0)
+            final, published = e["ate_m"].get(mode), e["ate_causal_m"].get(mode)
+            if final is not None and published is not None:
+                runs += 1
+                worse += final > published
+    if not runs:
+        return ""
+    return (f"Lateral steps over 10 cm between consecutive total-station stamps (a cart does not move sideways), "
+            f"all sequences and modes: final trajectory {counts['final'][0]} (largest step "
+            f"{counts['final'][1]:.3f} m), as published {counts['published'][0]} (largest {counts['published'][1]:.3f} "
+            f"m). The final trajectory's ATE is above the published one's in {worse} of {runs} runs.")
+
+
 def timing_line(doc: Mapping[str, Any]) -> str:
     timing = doc.get("timing", {})
     if timing.get("real_time_factor") is None:
@@ -523,7 +559,7 @@ def _section(title: str, *body: str) -> list[str]:
 
 
 def render_markdown(doc: Mapping[str, Any]) -> str:
-    """The report: data, Table I, Table II (smoothed and as published), ordering, bias, per sequence."""
+    """The report: data, Table I, Table II (final and as published), ordering, bias, per sequence."""
     models = doc.get("models", {})
     lines = [
         "# gpr-loc evaluation",
@@ -539,18 +575,19 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   table_one_markdown(doc)),
         *_section("## The gates against the test labels: precision / recall", classifier_markdown(doc)),
         *_section("## Table II: Weighted-ATE [m]",
-                  "ATE per trajectory after SE(3) alignment to the total-station track (final smoothed trajectory), "
+                  "ATE per trajectory after SE(3) alignment to the total-station track (final trajectory: the batch "
+                  "solve of every factor of the run), "
                   "weighted by trajectory length (paper eq. 7).",
                   table_two_markdown(doc, "weighted_ate_m"),
                   "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
-                  table_two_markdown(doc, "weighted_ate_causal_m")),
+                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc)),
         *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
         *_section("## Odometry scale bias [%] (mean |per-sequence bias|)", bias_markdown(doc)),
         *_section("## Does the odometry read the speed?",
                   f"Least-squares slope of |estimate| on |truth| over the moving pairs (truth >= {MOVING_M * 100:.0f} "
                   f"cm; 1 = follows every change of speed), and the mean |estimate| over the standing pairs (truth < "
                   f"{STANDING_M * 100:.0f} cm). Salient: kept by the gate.", reading_markdown(doc)),
-        "## Per sequence: ATE [m] (smoothed / as published)",
+        "## Per sequence: ATE [m] (final / as published)",
         "",
         "| sequence | site | length [m] | " + " | ".join(MODES) + " | GPR factors used (cont. / int.) |",
         "|---|---|---:|" + "---:|" * len(MODES) + "---:|",
@@ -581,9 +618,10 @@ def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None =
                   table_one_markdown(doc)),
         *_section("**The gates against the test labels** (precision / recall; label: OdomNet's error below the "
                   "saliency label threshold)", classifier_markdown(doc)),
-        *_section("**Table II: Weighted-ATE [m]** (final smoothed trajectory)", table_two_markdown(doc)),
+        *_section("**Table II: Weighted-ATE [m]** (final trajectory: the batch solve of every factor of the run)",
+                  table_two_markdown(doc)),
         *_section("**As published at each update** (what `/odometry` carries)",
-                  table_two_markdown(doc, "weighted_ate_causal_m")),
+                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc)),
         *_section("**Does intermittent < continuous < IMU+WE hold?**", *ordering_paragraphs(doc)),
         *_section("**Odometry scale bias [%]** (mean |per-sequence bias|)", bias_markdown(doc)),
         *_section("**Does the odometry read the speed?** (slope of |estimate| on |truth| over moving pairs; "

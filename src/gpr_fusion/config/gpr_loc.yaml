@@ -141,6 +141,10 @@ gpr_fusion:
     base_frame: base_link
     # broadcast the odom -> base_link transform on /tf after each update; default true
     publish_tf: true
+    # the published pose (REP-105: continuous) follows the estimated motion and closes its distance to the estimate at most this fast; 0 with odom_max_correction_radps 0: publish the estimate as is (continuity.py) [m/s]; range 0.0..100.0; default 0.1
+    odom_max_correction_mps: 0.1
+    # the published orientation closes its angle to the estimate at most this fast [rad/s]; range 0.0..100.0; default 0.02
+    odom_max_correction_radps: 0.02
     # also publish the IMU-rate prediction between updates on /odometry/imu_rate; default false
     publish_imu_rate: false
     # magnitude of gravity in the odom frame [m/s^2]; range 9.7..9.9; default 9.80665
@@ -199,8 +203,8 @@ gpr_fusion:
     wheel_lateral_sigma_mps: 0.05
     # non-holonomic sigma of the vertical body velocity [m/s]; range 1e-06..10.0; default 0.05
     wheel_vertical_sigma_mps: 0.05
-    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1; default true
-    wheel_scale_state: true
+    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's (3-5 %) is not (README, Fusion); default false
+    wheel_scale_state: false
     # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (bench/bench_scale_priors.py measures 0.031 on the training split); range 1e-06..1.0; default 0.03
     wheel_scale_prior_sigma: 0.03
     # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; bench/bench_scale_priors.py measures 0.031 on GPR-OdomNet's validation sequences): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.03
@@ -225,6 +229,10 @@ gpr_fusion:
     gpr_sigma_scale: 1.0
     # floor of the GPR speed sigma [m/s]; range 1e-06..10.0; default 0.005
     gpr_sigma_min_mps: 0.005
+    # M-estimator on the GPR factors: a GPR speed more than gpr_robust_k sigmas off pulls with a bounded (huber) or vanishing (cauchy) force; one of none|huber|cauchy; default none
+    gpr_robust_kernel: none
+    # threshold of gpr_robust_kernel, in sigmas of the GPR speed; range 0.01..100.0; default 1.345
+    gpr_robust_k: 1.345
     # GPR speed variances above this are rejected [m^2/s^2]; range 1e-09..1000000.0; default 100.0
     gpr_max_variance: 100.0
     # GPR speeds above this are rejected [m/s]; range 0.1..100.0; default 10.0
@@ -255,8 +263,8 @@ gpr_fusion:
     init_velocity_sigma_mps: 0.02
     # prior sigma of the first velocity when not static [m/s]; range 1e-06..10.0; default 0.5
     init_velocity_sigma_moving_mps: 0.5
-    # prior sigma of the gyro bias (static: around the mean) [rad/s]; range 1e-09..1.0; default 0.005
-    init_gyro_bias_sigma_radps: 0.005
+    # static start-up: floor of the gyro-bias prior sigma, added in quadrature to the standard error of the window's mean gyro (imu_gyro_noise_density / sqrt(window)); see alignment.gyro_bias_prior_sigma [rad/s]; range 1e-09..1.0; default 0.0005
+    init_gyro_bias_sigma_radps: 0.0005
     # prior sigma of the gyro bias when not static [rad/s]; range 1e-09..1.0; default 0.05
     init_gyro_bias_sigma_moving_radps: 0.05
     # prior sigma of the accelerometer bias [m/s^2]; range 1e-09..10.0; default 0.1

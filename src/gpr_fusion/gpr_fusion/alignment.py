@@ -13,12 +13,14 @@ from gpr_fusion.config import FusionConfig
 
 @dataclass(frozen=True)
 class GravityAlignment:
-    """Result of `align_gravity`: `R_odom_body` (yaw as given), gyro bias (3,), static flag."""
+    """Result of `align_gravity`: `R_odom_body` (yaw as given), gyro bias (3,), static flag, and
+    the window's length (the span its gyro mean averages)."""
 
     R_odom_body: gtsam.Rot3
     gyro_bias_radps: np.ndarray
     static: bool
     mean_accel_mps2: np.ndarray
+    window_s: float = 0.0
 
 
 def tilt_from_specific_force(f_body_mps2: np.ndarray) -> tuple[float, float]:
@@ -36,6 +38,7 @@ def align_gravity(
     static_accel_std_mps2: float,
     static_gyro_std_radps: float,
     yaw_rad: float = 0.0,
+    window_s: float = 0.0,
 ) -> GravityAlignment:
     """Orientation from the mean specific force of (n, 3) accel samples; gyro bias if static.
 
@@ -55,7 +58,21 @@ def align_gravity(
         gyro_bias_radps=gyro_bias,
         static=static,
         mean_accel_mps2=mean_accel,
+        window_s=float(window_s),
     )
+
+
+def gyro_bias_prior_sigma(config: FusionConfig, window_s: float) -> float:
+    """Sigma [rad/s] of the gyro bias measured as the mean of a static window `window_s` long.
+
+    The mean's white-noise standard error, density / sqrt(window), and the floor
+    `init_gyro_bias_sigma_radps` (what white noise leaves out: a bias that moves, vibration)
+    added in quadrature. Too loose a prior leaves the bias to the first standstill, and
+    each stationary update then turns the whole window's heading (a sideways jump of the newest
+    pose far from the origin).
+    """
+    se = config.imu_gyro_noise_density / np.sqrt(max(window_s, 1e-3))
+    return float(np.hypot(se, config.init_gyro_bias_sigma_radps))
 
 
 def initial_priors(
@@ -70,13 +87,14 @@ def initial_priors(
 
     Pose: the aligned orientation at `position_m` (3,); velocity `R [v_fwd, 0, 0]` (the latest
     wheel speed); bias: the static gyro mean, zero accel. The sigmas are the static or the
-    moving ones of `config`, whichever the start-up window was.
+    moving ones of `config`, whichever the start-up window was; a static window's gyro-bias
+    sigma is `gyro_bias_prior_sigma`.
     """
     c = config
     static = alignment.static and abs(v_fwd_mps) < 0.05
     tilt = c.init_tilt_sigma_rad if alignment.static else c.init_tilt_sigma_moving_rad
     sig_v = c.init_velocity_sigma_mps if static else c.init_velocity_sigma_moving_mps
-    sig_bg = c.init_gyro_bias_sigma_radps if alignment.static else c.init_gyro_bias_sigma_moving_radps
+    sig_bg = gyro_bias_prior_sigma(c, alignment.window_s) if alignment.static else c.init_gyro_bias_sigma_moving_radps
     pose0 = gtsam.Pose3(alignment.R_odom_body, np.asarray(position_m, dtype=float))
     v0 = alignment.R_odom_body.matrix() @ np.array([v_fwd_mps, 0.0, 0.0])
     bias0 = gtsam.imuBias.ConstantBias(np.zeros(3), alignment.gyro_bias_radps)

@@ -24,6 +24,15 @@ class FusionConfig(Config):
     odom_frame: str = param("odom", "frame of the published pose (header.frame_id of /odometry and TF)")
     base_frame: str = param("base_link", "body frame (child_frame_id of /odometry and TF)")
     publish_tf: bool = param(True, "broadcast the odom -> base_link transform on /tf after each update")
+    odom_max_correction_mps: float = param(
+        0.1, "the published pose (REP-105: continuous) follows the estimated motion and closes its distance to the "
+        "estimate at most this fast; 0 with odom_max_correction_radps 0: publish the estimate as is "
+        "(continuity.py)", unit="m/s", lo=0.0, hi=100.0,
+    )
+    odom_max_correction_radps: float = param(
+        0.02, "the published orientation closes its angle to the estimate at most this fast", unit="rad/s",
+        lo=0.0, hi=100.0,
+    )
     publish_imu_rate: bool = param(
         False, "also publish the IMU-rate prediction between updates on /odometry/imu_rate"
     )
@@ -115,8 +124,10 @@ class FusionConfig(Config):
     wheel_vertical_sigma_mps: float = param(0.05, "non-holonomic sigma of the vertical body velocity",
                                             unit="m/s", lo=1e-6, hi=10.0)
     wheel_scale_state: bool = param(
-        True, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
-        "use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1",
+        False, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
+        "use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a "
+        "GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's "
+        "(3-5 %) is not (README, Fusion)",
     )
     wheel_scale_prior_sigma: float = param(
         0.03, "prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs "
@@ -158,6 +169,12 @@ class FusionConfig(Config):
     # GPR forward speed.
     gpr_sigma_scale: float = param(1.0, "factor on the reported GPR speed sigma", lo=0.01, hi=1000.0)
     gpr_sigma_min_mps: float = param(0.005, "floor of the GPR speed sigma", unit="m/s", lo=1e-6, hi=10.0)
+    gpr_robust_kernel: str = param(
+        "none", "M-estimator on the GPR factors: a GPR speed more than gpr_robust_k sigmas off pulls with a "
+        "bounded (huber) or vanishing (cauchy) force", choices=("none", "huber", "cauchy"),
+    )
+    gpr_robust_k: float = param(1.345, "threshold of gpr_robust_kernel, in sigmas of the GPR speed", lo=0.01,
+                                hi=100.0)
     gpr_max_variance: float = param(100.0, "GPR speed variances above this are rejected", unit="m^2/s^2",
                                     lo=1e-9, hi=1e6)
     gpr_max_speed_mps: float = param(10.0, "GPR speeds above this are rejected", unit="m/s", lo=0.1, hi=100.0)
@@ -200,8 +217,11 @@ class FusionConfig(Config):
                                            lo=1e-6, hi=10.0)
     init_velocity_sigma_moving_mps: float = param(0.5, "prior sigma of the first velocity when not static",
                                                   unit="m/s", lo=1e-6, hi=10.0)
-    init_gyro_bias_sigma_radps: float = param(5e-3, "prior sigma of the gyro bias (static: around the mean)",
-                                              unit="rad/s", lo=1e-9, hi=1.0)
+    init_gyro_bias_sigma_radps: float = param(
+        5e-4, "static start-up: floor of the gyro-bias prior sigma, added in quadrature to the standard error of "
+        "the window's mean gyro (imu_gyro_noise_density / sqrt(window)); see alignment.gyro_bias_prior_sigma",
+        unit="rad/s", lo=1e-9, hi=1.0,
+    )
     init_gyro_bias_sigma_moving_radps: float = param(0.05, "prior sigma of the gyro bias when not static",
                                                      unit="rad/s", lo=1e-9, hi=1.0)
     init_accel_bias_sigma_mps2: float = param(0.1, "prior sigma of the accelerometer bias", unit="m/s^2",

@@ -84,11 +84,13 @@ def body_velocity_factor(
     measured: np.ndarray,
     sigmas: np.ndarray,
     rows: Sequence[int] = _ALL_ROWS,
+    robust: tuple[str, float] | None = None,
 ) -> gtsam.CustomFactor:
     """A `gtsam.CustomFactor` on selected rows of the interpolated body velocity.
 
     States with zero weight are left out of the factor's keys. Shapes: `measured`, `sigmas` (m,)
-    with m = len(rows).
+    with m = len(rows). `robust`: (``"huber"`` or ``"cauchy"``, threshold k in sigmas) wraps
+    the Gaussian noise in that M-estimator (`robust_noise`); None keeps it Gaussian.
     """
     terms = [
         (kp, kv, float(w)) for kp, kv, w in zip(pose_keys, velocity_keys, weights, strict=True) if w != 0.0
@@ -100,6 +102,8 @@ def body_velocity_factor(
     keys = [k for kp, kv, _ in terms for k in (kp, kv)]
     term_weights = [w for _, _, w in terms]
     noise = gtsam.noiseModel.Diagonal.Sigmas(np.asarray(sigmas, dtype=float).reshape(len(rows)))
+    if robust is not None:
+        noise = robust_noise(noise, *robust)
 
     def error_func(this: gtsam.CustomFactor, values: gtsam.Values, jacobians: list | None) -> np.ndarray:
         rotations = [values.atPose3(kp).rotation().matrix() for kp, _, _ in terms]
@@ -113,6 +117,23 @@ def body_velocity_factor(
         return error
 
     return gtsam.CustomFactor(noise, keys, error_func)
+
+
+ROBUST_KERNELS = ("none", "huber", "cauchy")
+
+
+def robust_noise(noise: gtsam.noiseModel.Base, kernel: str, k: float) -> gtsam.noiseModel.Base:
+    """`noise` wrapped in gtsam's Huber or Cauchy M-estimator with threshold `k` (whitened units).
+
+    A residual of more than k sigmas then pulls with a bounded (Huber) or vanishing (Cauchy)
+    force, so one wild measurement cannot drag the graph; "none" returns `noise` itself.
+    """
+    if kernel == "none":
+        return noise
+    estimators = {"huber": gtsam.noiseModel.mEstimator.Huber, "cauchy": gtsam.noiseModel.mEstimator.Cauchy}
+    if kernel not in estimators:
+        raise ValueError(f"robust kernel must be one of {ROBUST_KERNELS}, got {kernel!r}")
+    return gtsam.noiseModel.Robust.Create(estimators[kernel].Create(float(k)), noise)
 
 
 def wheel_factor(
@@ -142,9 +163,11 @@ def gpr_speed_factor(
     alpha: float,
     v_fwd_mps: float,
     sigma_mps: float,
+    robust: tuple[str, float] | None = None,
 ) -> gtsam.CustomFactor:
-    """1-D GPR factor: forward body speed at alpha in [a, b] equals `v_fwd_mps`."""
+    """1-D GPR factor: forward body speed at alpha in [a, b] equals `v_fwd_mps` (`robust`: as
+    `body_velocity_factor`)."""
     weights = (1.0 - alpha, alpha)
     return body_velocity_factor(
-        pose_keys, velocity_keys, weights, np.array([v_fwd_mps]), np.array([sigma_mps]), rows=(0,)
+        pose_keys, velocity_keys, weights, np.array([v_fwd_mps]), np.array([sigma_mps]), rows=(0,), robust=robust
     )

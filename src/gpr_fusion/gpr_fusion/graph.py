@@ -61,6 +61,10 @@ every 15 minutes of the benchmark, with any rotation threshold from 0.05 to 0.5 
 it: no reset in 30 minutes, and the same or better accuracy on the 6-minute run. The noise-free
 tests are unaffected (the predictions are exact); `relinearize` turns it back on.
 
+History: `history()` stitches each keyframe's estimate as it left the window to the window's
+current one, so corrections that came later (a standstill's gyro bias, say) never reach the
+older part; offline, `gpr_fusion.batch` solves every recorded factor of the run instead.
+
 Failure handling: a gtsam exception, a non-finite or absurd state or marginal, or a keyframe
 interval longer than `max_keyframe_gap_s` resets the graph (counted, with a reason); the next
 keyframe re-initialises from a fresh gravity alignment at the last good position and yaw, so
@@ -84,6 +88,7 @@ from gpr_common import stamps
 from gpr_fusion import inputs
 from gpr_fusion.alignment import align_gravity, initial_priors
 from gpr_fusion.config import FusionConfig
+from gpr_fusion.continuity import ContinuousPose
 from gpr_fusion.factors import gpr_speed_factor, interpolation_alpha, non_holonomic_factor, wheel_factor
 from gpr_fusion.frames import pose_cov_ros, quat_xyzw, twist_cov_ros
 from gpr_fusion.imu import ImuInterval, preintegration_params
@@ -149,7 +154,9 @@ class FusionEstimator:
     body speed and its variance), `add_gpr` (forward speed over a window [t_start, t_end]),
     `tick` (the node's clock, for the timer trigger). `add_imu` and `tick` return an `Update`
     when they made a keyframe. With `record_graph`, every factor and initial value added is
-    also kept in `recorded_factors` / `recorded_values` (for batch checks).
+    also kept in `recorded_factors` / `recorded_values`, and every keyframe's (index, t_ns) in
+    `recorded_keyframes` (since the last restart), for a batch solve of the whole run
+    (`gpr_fusion.batch`) started from `recorded_estimate()`.
     """
 
     def __init__(self, config: FusionConfig | None = None, *, record_graph: bool = False) -> None:
@@ -179,6 +186,8 @@ class FusionEstimator:
         self._record = record_graph
         self.recorded_factors = gtsam.NonlinearFactorGraph()
         self.recorded_values = gtsam.Values()
+        self.recorded_keyframes: list[tuple[int, int]] = []
+        self._frozen = gtsam.Values()  # recorded keyframes' estimates as they left the window
         self._history = _HistoryBuffer()
         self._next_index = 0
         # last good (t_ns, position, odom velocity, yaw, yaw rate) before a failure reset
@@ -193,6 +202,7 @@ class FusionEstimator:
             history_s=c.wheel_scale_history_s, min_speed_mps=c.wheel_scale_min_speed_mps,
             gate_sigmas=c.wheel_scale_gate_sigmas, gpr_bias_sigma=c.wheel_scale_gpr_bias_sigma,
         )
+        self._continuity = ContinuousPose(c.odom_max_correction_mps, c.odom_max_correction_radps)
         self._begin_init()
 
     # ----------------------------------------------------------------------------- inputs
@@ -344,14 +354,15 @@ class FusionEstimator:
             return None
         s = self._state
         nav = self._interval.pim.predict(gtsam.NavState(s.pose, s.velocity), s.bias)
-        R = nav.attitude().matrix()
-        v_odom = np.asarray(nav.velocity())
+        pose = self._continuity.published_of(nav.pose())
+        R = pose.rotation().matrix()
+        v_odom = R @ (nav.attitude().matrix().T @ np.asarray(nav.velocity()))
         held = self._interval.held
         omega = (held[1] if held is not None else np.zeros(3)) - s.bias.gyroscope()
         out = Estimate(
             t_ns=t_ns,
-            p_odom_m=np.asarray(nav.position()),
-            quat_xyzw=quat_xyzw(nav.attitude()),
+            p_odom_m=pose.translation(),
+            quat_xyzw=quat_xyzw(pose.rotation()),
             v_odom_mps=v_odom,
             v_body_mps=R.T @ v_odom,
             omega_body_radps=omega,
@@ -363,6 +374,21 @@ class FusionEstimator:
             wheel_scale=self._scale.scale,
         )
         self._last_output_ns = t_ns
+        return out
+
+    def recorded_estimate(self) -> gtsam.Values:
+        """The online estimate of every recorded state: as it left the window, or the smoother's
+        current one inside it; the initial value (IMU prediction) of states a failure reset lost."""
+        out = gtsam.Values(self.recorded_values)
+        out.update(self._frozen)
+        if self._smoother is not None and self._record:
+            current = self._smoother.calculateEstimate()
+            window = gtsam.Values()
+            for _, index, _ in self._window:
+                window.insert(X(index), current.atPose3(X(index)))
+                window.insert(V(index), current.atVector(V(index)))
+                window.insert(B(index), current.atConstantBias(B(index)))
+            out.update(window)
         return out
 
     def history(self) -> TrajectoryHistory:
@@ -455,6 +481,7 @@ class FusionEstimator:
             static_accel_std_mps2=c.init_static_accel_std_mps2,
             static_gyro_std_radps=c.init_static_gyro_std_radps,
             yaw_rad=origin_yaw,
+            window_s=(stamps[-1] - stamps[0]) * 1e-9 * len(stamps) / max(len(stamps) - 1, 1),
         )
         v_wheel = 0.0
         if self._last_wheel is not None and abs(t0 - self._last_wheel[0]) <= _WHEEL_FOR_INIT_NS:
@@ -564,6 +591,10 @@ class FusionEstimator:
         while self._window and self._window[0][2] < cutoff_s:
             t_ns, index, _ = self._window.pop(0)
             self._history.append(*self._read_keyframe(index, t_ns))
+            if self._record:
+                self._frozen.insert(X(index), self._smoother.calculateEstimatePose3(X(index)))
+                self._frozen.insert(V(index), self._smoother.calculateEstimateVector(V(index)))
+                self._frozen.insert(B(index), self._smoother.calculateEstimateConstantBias(B(index)))
 
     def _attach_gpr(self, graph: gtsam.NonlinearFactorGraph, t_ns: int) -> tuple[int, int]:
         c = self.config
@@ -581,7 +612,8 @@ class FusionEstimator:
             (t_a, a, _), (t_b, b, _) = self._window[j - 1], self._window[j]
             sigma = max(c.gpr_sigma_scale * math.sqrt(obs.variance), c.gpr_sigma_min_mps)
             alpha = interpolation_alpha(obs.t_mid_ns, t_a, t_b)
-            graph.add(gpr_speed_factor((X(a), X(b)), (V(a), V(b)), alpha, obs.v_fwd_mps, sigma))
+            robust = None if c.gpr_robust_kernel == "none" else (c.gpr_robust_kernel, c.gpr_robust_k)
+            graph.add(gpr_speed_factor((X(a), X(b)), (V(a), V(b)), alpha, obs.v_fwd_mps, sigma, robust))
             used += 1
         self._gpr_pending = keep
         self._counters["gpr_used"] += used
@@ -611,6 +643,7 @@ class FusionEstimator:
             for n in range(graph.size()):
                 self.recorded_factors.add(graph.at(n))
             self.recorded_values.insert(values)
+            self.recorded_keyframes.append((k, t_ns))
         try:
             self._smoother.update(graph, values, {X(k): t_s, V(k): t_s, B(k): t_s})
             pose = self._smoother.calculateEstimatePose3(X(k))
@@ -637,8 +670,13 @@ class FusionEstimator:
             self._reset(problem, t_ns, restart=False)
             return None
 
-        R = pose.rotation().matrix()
-        v_body = R.T @ velocity
+        previous = self._state
+        previous_now = None
+        if reason != INIT and previous is not None:
+            previous_now = self._smoother.calculateEstimatePose3(X(previous.index))
+        published = self._continuity.follow(t_ns, pose, previous_now)
+        v_body = pose.rotation().matrix().T @ velocity
+        R = published.rotation().matrix()  # the published frame: velocity and covariances follow it
         omega = np.asarray(mean_gyro) - bias.gyroscope()
         if covs is not None:
             cov_pose, cov_pose_v, cov_v, cov_bias = covs
@@ -652,9 +690,9 @@ class FusionEstimator:
             pose_cov = twist_cov = np.full((6, 6), np.nan)
         estimate = Estimate(
             t_ns=t_ns,
-            p_odom_m=pose.translation(),
-            quat_xyzw=quat_xyzw(pose.rotation()),
-            v_odom_mps=velocity,
+            p_odom_m=published.translation(),
+            quat_xyzw=quat_xyzw(published.rotation()),
+            v_odom_mps=R @ v_body,
             v_body_mps=v_body,
             omega_body_radps=omega,
             pose_cov_ros=pose_cov,
@@ -728,8 +766,11 @@ class FusionEstimator:
         self._gpr_dropped_since_update += len(self._gpr_pending)
         self._resets.append(ResetEvent(t_ns=t_ns, reason=reason, count=self._counters["resets"]))
         if restart:
+            self._continuity.reset()
             self._origin = None
             self._history = _HistoryBuffer()
+            self.recorded_factors, self.recorded_values = gtsam.NonlinearFactorGraph(), gtsam.Values()
+            self.recorded_keyframes, self._frozen = [], gtsam.Values()
             self._last_wheel = None
             self._last_output_ns = None
             self._scale.reset()

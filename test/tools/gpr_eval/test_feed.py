@@ -72,4 +72,4 @@ def test_the_same_streams_give_the_same_trajectory_twice():
     a = run_fusion(streams, None, IMU_WE)
     b = run_fusion(streams, None, IMU_WE)
     np.testing.assert_array_equal(a.causal_t_ns, b.causal_t_ns)
-    np.testing.assert_array_equal(a.smoothed.p_odom_m, b.smoothed.p_odom_m)
+    np.testing.assert_array_equal(a.final.p_odom_m, b.final.p_odom_m)

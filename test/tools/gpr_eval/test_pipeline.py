@@ -54,7 +54,7 @@ def test_rerunning_the_pipeline_gives_identical_numbers(evaluated, short_sequenc
         np.testing.assert_array_equal(a.run.causal_t_ns, b.run.causal_t_ns)
         # from bit-identical inputs the fusion differs by ~1e-12 m in about one process in ten (measured): its
         # vectorised kernels (gtsam's Eigen, numpy) can round by where the allocator put their arrays
-        np.testing.assert_allclose(a.run.smoothed.p_odom_m, b.run.smoothed.p_odom_m, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.run.final.p_odom_m, b.run.final.p_odom_m, rtol=0, atol=1e-9)
         assert a.ate.ate_m == pytest.approx(b.ate.ate_m, rel=1e-9, abs=0)
         assert a.ate_causal.ate_m == pytest.approx(b.ate_causal.ate_m, rel=1e-9, abs=0)
 
@@ -70,8 +70,8 @@ def test_without_weights_only_imu_we_runs_and_gives_the_same_trajectory(evaluate
 def test_computing_covariances_offline_does_not_change_the_estimates(evaluated, short_sequence, random_models):
     cfg = PipelineConfig(eval=EvalConfig(compute_covariance=True))
     with_cov = evaluate_prepared(prepare_sequence(short_sequence, cfg, random_models), cfg, modes=("continuous",))
-    np.testing.assert_array_equal(with_cov.modes["continuous"].run.smoothed.p_odom_m,
-                                  evaluated.modes["continuous"].run.smoothed.p_odom_m)
+    np.testing.assert_array_equal(with_cov.modes["continuous"].run.final.p_odom_m,
+                                  evaluated.modes["continuous"].run.final.p_odom_m)
 
 
 def test_an_oracle_run_needs_no_odometry_weights_and_fuses_the_scaled_labels(short_sequence, tmp_path):

@@ -16,6 +16,7 @@ from gpr_eval.report import (
     ordering,
     reading_slope,
     render_markdown,
+    steps_line,
     weighted_table,
     write_results,
 )
@@ -67,6 +68,10 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
     assert {"name", "site", "length_m", "ate_m", "ate_causal_m"} <= set(seq)
     assert set(seq["ate_m"]) == set(seq["ate_causal_m"]) == set(MODES)
     assert all(isinstance(v, float) for v in seq["ate_m"].values())
+    for mode in MODES:
+        assert set(seq["lateral_steps"][mode]) == {"final", "published"}
+        assert set(seq["lateral_steps"][mode]["final"]) == {"max_lateral_step_m", "steps_over_10cm"}
+        assert seq["batch"][mode]["failure"] == "" and seq["batch"][mode]["iterations"] >= 1
     site = seq["site"]
     for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct", "odometry_reading"):
         assert set(doc[key]) == {site, "overall"}
@@ -148,6 +153,19 @@ def test_the_reading_diagnostics_are_computed_from_the_pairs_by_their_definition
     model = doc["displacement_rmse_cm"]["overall"]["model_based"]
     err = (p.reader_signed_m("model_based") - p.true_m)[p.valid]
     assert model["rmse_cm"] == pytest.approx(100 * np.sqrt(np.mean(err**2)), rel=1e-5)
+
+
+def test_the_steps_line_counts_every_run_and_where_final_is_worse_than_published():
+    a = entry("a", "nsh_b", 100.0, {"imu_we": 0.5})
+    a["ate_causal_m"] = {"imu_we": 0.4}
+    a["lateral_steps"] = {"imu_we": {"final": {"max_lateral_step_m": 0.05, "steps_over_10cm": 0},
+                                     "published": {"max_lateral_step_m": 0.3, "steps_over_10cm": 2}}}
+    b = entry("b", "nsh_h", 100.0, {"imu_we": 0.3})
+    b["lateral_steps"] = {"imu_we": {"final": {"max_lateral_step_m": 0.12, "steps_over_10cm": 1},
+                                     "published": {"max_lateral_step_m": 0.2, "steps_over_10cm": 3}}}
+    line = steps_line({"sequences": [a, b]})
+    assert "final trajectory 1 (largest step 0.120 m), as published 5 (largest 0.300 m)" in line
+    assert "in 1 of 2 runs" in line
 
 
 def test_a_file_of_another_format_is_refused(tmp_path):

@@ -6,9 +6,11 @@
     gpr-loc evaluate FOLDER --online [--online-rate 2]  # and the same sequence through the node graph
 
 Writes OUT/results.json (every number), OUT/report.md (Table I, Table II, the ordering, per
-sequence) and OUT/plots/*.png, and prints Table II. With ``--online`` each evaluated sequence
-(or those matching ``--online-select``) is replayed through the launched graph in each of
-``--online-modes`` and its /odometry ATE is set beside the offline one (``online`` in results.json).
+sequence), OUT/plots/*.png and OUT/trajectories/<sequence>/*.tum (ground truth, and each mode's
+final and published trajectory aligned to it, for evo_ape or any other tool), and prints Table II.
+With ``--online`` each evaluated sequence (or those matching ``--online-select``) is replayed
+through the launched graph in each of ``--online-modes`` and its /odometry ATE is set beside the
+offline one (``online`` in results.json).
 """
 
 from __future__ import annotations
@@ -62,6 +64,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         f"(default {d.gpr_latency_s:g} s)")
     parser.add_argument("--no-model-based-reader", action="store_true",
                         help="do not run the model-based reader (its Table I rows; it costs ~25 ms per pair)")
+    parser.add_argument("--final-trajectory", choices=("batch", "fixed_lag"), default=d.final_trajectory,
+                        help="the trajectory Table II scores: the batch Levenberg-Marquardt solve of every factor of "
+                        "the run, or the fixed-lag smoother's stitched history (default batch)")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
                         help="sequences evaluated in parallel (default: 2, or 1 on a 1-core machine)")
     parser.add_argument("--online", action="store_true",
@@ -102,6 +107,7 @@ def main(args: argparse.Namespace) -> int:
     from gpr_eval.batch import evaluate_folders, run_seconds
     from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import ModelPaths, PipelineConfig
+    from gpr_eval.trajectories import write_sequence
     from gpr_odom.dataset import find_sequence_folders
     from gpr_sim.truth import truth_path
 
@@ -110,7 +116,7 @@ def main(args: argparse.Namespace) -> int:
     if args.online_rate <= 0:
         raise ConfigError(f"--online-rate {args.online_rate}: must be positive")
     ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency,
-                    model_based_reader=not args.no_model_based_reader)
+                    model_based_reader=not args.no_model_based_reader, final_trajectory=args.final_trajectory)
     config = PipelineConfig.from_params_file(args.params, ev) if args.params else PipelineConfig(eval=ev)
     paths = ModelPaths(odom=args.odom_weights, saliency_dir=args.saliency_weights_dir)
     if args.sequences:
@@ -148,6 +154,8 @@ def main(args: argparse.Namespace) -> int:
         plot_weighted_ate(doc["weighted_ate_m"], plot_dir)
         plot_reading(results, plot_dir, gate_variant=config.eval.gate_variant)
         doc["plots"] = sorted(str(p.relative_to(args.out)) for p in plot_dir.glob("*.png"))
+    for r in results:
+        write_sequence(args.out, r)
     json_path, md_path = report.write_results(doc, args.out)  # the offline numbers are safe before the graph runs
     failed = 0
     if args.online:

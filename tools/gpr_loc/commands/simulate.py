@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, help="seed of layout, trajectory and noise (>= 0)")
     parser.add_argument("--duration", type=float, default=180.0, metavar="S", help="seconds (default 180)")
     parser.add_argument("--benchmark", choices=(*SPLITS, "all"),
-                        help="generate the benchmark's train or test split (or all) instead of one sequence")
+                        help="generate the benchmark's train, val or test split (or all) instead of one sequence")
     parser.add_argument("--benchmark-file", type=Path, default=None, metavar="YAML",
                         help="benchmark definition (default: the one shipped with gpr_sim)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")

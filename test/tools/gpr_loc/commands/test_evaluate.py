@@ -65,6 +65,19 @@ def test_evaluate_writes_results_report_and_plots_for_one_sequence(inputs, tmp_p
     assert {f"trajectory_{folder.name}.png", f"ate_{folder.name}.png", f"pairs_{folder.name}.png",
             "weighted_ate.png"} <= names
     assert set(doc["plots"]) == {f"plots/{n}" for n in names}
+    tum = out / "trajectories" / folder.name
+    assert {p.name for p in tum.glob("*.tum")} == {"ground_truth.tum"} | {
+        f"{m}_{kind}.tum" for m in evaluate.MODES for kind in ("final", "published")}
+    # the TUM files recompute Table II's ATE: evo on the same matched stamps gives the same number
+    from evo.core import metrics, sync
+    from evo.tools import file_interface
+
+    gt = file_interface.read_tum_trajectory_file(str(tum / "ground_truth.tum"))
+    est = file_interface.read_tum_trajectory_file(str(tum / "continuous_final.tum"))
+    gt, est = sync.associate_trajectories(gt, est, max_diff=0.06)
+    ape = metrics.APE(metrics.PoseRelation.translation_part)
+    ape.process_data((gt, est))
+    assert ape.get_statistic(metrics.StatisticsType.rmse) == pytest.approx(seq["ate_m"]["continuous"], rel=0.1)
 
 
 def test_evaluate_without_weights_runs_imu_we_and_says_what_it_skipped(inputs, tmp_path: Path, capsys):
