@@ -34,6 +34,7 @@ from bag_convert import read_sequence
 from bag_convert.wheel import forward_speed
 from gpr_eval.ate import AteResult, position_ate, track_length_m
 from gpr_eval.config import GATE_VARIANTS, MODES, EvalConfig
+from gpr_eval.consistency import gpr_nees
 from gpr_eval.errors import EvalError, ModelsError
 from gpr_eval.feed import FusionRun, SensorStreams, run_fusion
 from gpr_eval.pairs import PairTable, emission_stamps, observations, online_directions, oracle_pairs
@@ -138,13 +139,15 @@ class PreparedSequence:
 
 @dataclass(frozen=True, eq=False)
 class ModeResult:
-    """One mode's fusion run and its ATEs (final and published trajectory)."""
+    """One mode's fusion run and its ATEs (final and published trajectory); ``gpr_nees`` (K,) the
+    normalised squared error of each GPR observation against the final trajectory (empty without GPR)."""
 
     mode: str
     run: FusionRun
     ate: AteResult
     ate_causal: AteResult
     gpr_observations: int
+    gpr_nees: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -337,7 +340,8 @@ def evaluate_prepared(
         causal = position_ate(run.causal_t_ns, run.causal_p_m, prepared.gt_t_ns, prepared.gt_p_m,
                               max_gap_s=ev.max_interp_gap_s, min_matched=ev.min_matched)
         stage["ate"] = stage.get("ate", 0.0) + time.perf_counter() - t0
-        results[mode] = ModeResult(mode, run, ate, causal, 0 if gpr is None else len(gpr))
+        nees = gpr_nees(gpr, run.final, cfg.fusion_for(mode)) if gpr is not None else np.zeros(0)
+        results[mode] = ModeResult(mode, run, ate, causal, 0 if gpr is None else len(gpr), nees)
     return SequenceResult(
         name=prepared.name, site=prepared.site, folder=prepared.folder, duration_s=prepared.duration_s,
         length_m=prepared.length_m, gt_t_ns=prepared.gt_t_ns, gt_p_m=prepared.gt_p_m, pairs=table,

@@ -17,6 +17,8 @@
   ``wheel_encoder``): ``slope_all`` / ``slope_salient`` (least-squares slope of |estimate| on |truth|
   over the moving pairs, truth >= 5 cm, all / kept by the gate) and ``standstill_mean_cm`` (mean
   |estimate| over the pairs whose truth is below 1 cm);
+- ``gpr_nees``: per site and ``overall``, per GPR mode, ``mean`` / ``median`` / ``n`` of the fused
+  GPR speeds' normalised squared error against the final trajectory (`gpr_eval.consistency`);
 - ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
   ``gpr`` on the salient pairs, ``wheel_encoder_salient_pairs`` (the encoder over the same
   intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
@@ -103,6 +105,7 @@ def sequence_entry(r) -> dict[str, Any]:  # noqa: ANN001 - gpr_eval.pipeline.Seq
         "lateral_steps": {m: {"final": step_summary(r.modes[m].ate), "published": step_summary(r.modes[m].ate_causal)}
                           for m in r.modes},
         "batch": {m: _batch_entry(r.modes[m].run.batch) for m in r.modes},
+        "gpr_nees_mean": {m: _num(float(np.mean(r.modes[m].gpr_nees)), 4) for m in r.modes if r.modes[m].gpr_nees.size},
         "matched_poses": {m: r.modes[m].ate.n_matched for m in r.modes},
         "gpr_observations": {m: r.modes[m].gpr_observations for m in r.modes},
         "gpr_used": {m: r.modes[m].run.counters.get("gpr_used", 0) for m in r.modes},
@@ -242,6 +245,33 @@ def reading_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, 
     return out
 
 
+def nees_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int | None]]]:  # noqa: ANN001
+    """Per site and overall, per GPR mode: mean and median NEES of the fused GPR speeds, and their count."""
+    out: dict[str, dict[str, dict[str, float | int | None]]] = {}
+    for group in [*_groups([r.site for r in results]), OVERALL]:
+        rows = {}
+        for mode in ("continuous", "intermittent"):
+            nees = [r.modes[mode].gpr_nees for r in results
+                    if mode in r.modes and (group == OVERALL or r.site == group)]
+            pooled = np.concatenate(nees) if nees else np.zeros(0)
+            rows[mode] = {"mean": _num(float(np.mean(pooled)), 4) if pooled.size else None,
+                          "median": _num(float(np.median(pooled)), 4) if pooled.size else None,
+                          "n": int(pooled.size)}
+        out[group] = rows
+    return out
+
+
+def nees_line(doc: Mapping[str, Any]) -> str:
+    """One line: is the GPR variance calibrated (overall mean NEES near 1)?"""
+    row = doc.get("gpr_nees", {}).get(OVERALL, {})
+    parts = [f"{m} {row[m]['mean']:.2f} (median {row[m]['median']:.2f}, {row[m]['n']} speeds)"
+             for m in ("continuous", "intermittent") if row.get(m, {}).get("mean") is not None]
+    if not parts:
+        return ""
+    return ("GPR speed variance against the final trajectory's forward speed, mean NEES (1 when calibrated): "
+            + "; ".join(parts) + ".")
+
+
 def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, float | None]]:  # noqa: ANN001
     """Mean |per-sequence scale bias| [%] per site and overall: GPR and the wheel encoder, each on the salient
     pairs and on all pairs."""
@@ -335,6 +365,7 @@ def build_results(
         "ordering": ordering(weighted),
         "displacement_rmse_cm": displacement_table(results),
         "odometry_bias_pct": bias_table(results, gate_variant=gate),
+        "gpr_nees": nees_table(results),
         "odometry_reading": reading_table(results, gate_variant=gate),
         "classifier": classifier_table(results),
         "timing": dict(timing or {}),
@@ -580,7 +611,7 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   "weighted by trajectory length (paper eq. 7).",
                   table_two_markdown(doc, "weighted_ate_m"),
                   "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
-                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc)),
+                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
         *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
         *_section("## Odometry scale bias [%] (mean |per-sequence bias|)", bias_markdown(doc)),
         *_section("## Does the odometry read the speed?",
@@ -621,7 +652,7 @@ def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None =
         *_section("**Table II: Weighted-ATE [m]** (final trajectory: the batch solve of every factor of the run)",
                   table_two_markdown(doc)),
         *_section("**As published at each update** (what `/odometry` carries)",
-                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc)),
+                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
         *_section("**Does intermittent < continuous < IMU+WE hold?**", *ordering_paragraphs(doc)),
         *_section("**Odometry scale bias [%]** (mean |per-sequence bias|)", bias_markdown(doc)),
         *_section("**Does the odometry read the speed?** (slope of |estimate| on |truth| over moving pairs; "

@@ -72,8 +72,9 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
         assert set(seq["lateral_steps"][mode]) == {"final", "published"}
         assert set(seq["lateral_steps"][mode]["final"]) == {"max_lateral_step_m", "steps_over_10cm"}
         assert seq["batch"][mode]["failure"] == "" and seq["batch"][mode]["iterations"] >= 1
+    assert doc["gpr_nees"]["overall"]["continuous"]["n"] > 0 and doc["gpr_nees"]["overall"]["continuous"]["mean"] > 0
     site = seq["site"]
-    for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct", "odometry_reading"):
+    for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct", "odometry_reading", "gpr_nees"):
         assert set(doc[key]) == {site, "overall"}
     assert set(doc["weighted_ate_m"]["overall"]) == set(MODES)
     for row in doc["displacement_rmse_cm"].values():
