@@ -8,7 +8,8 @@ estimated motion since the previous update (the smoother's *current* estimates o
 keyframes, so a revision of the past moves neither), plus at most a bounded share of what
 separates it from the estimate: `max_rate_mps` x dt in position and `max_rate_radps` x dt in
 rotation. It never jumps by more than that, and it reaches the estimate once the estimate
-stops moving. Both rates at 0 publish the estimate as is.
+stops moving. Both rates at 0 publish the estimate as is. After a graph reset (whose first
+keyframe has no previous one) it starts again from the estimate.
 """
 
 from __future__ import annotations
