@@ -67,6 +67,7 @@ PAPER_TABLE_TWO = {
     "continuous": {"gates_g": 0.353, "nsh_b": 0.751, "nsh_h": 0.380, OVERALL: 0.449},
     "intermittent": {"gates_g": 0.287, "nsh_b": 0.564, "nsh_h": 0.458, OVERALL: 0.368},
 }
+GPR_MODES = tuple(m for m in MODES if m != "imu_we")
 EXTRA_READERS = ("odomnet_paper", "model_based")
 """Readers evaluated beside the shipped GPR-OdomNet but not fused (`gpr_eval.pairs.PairTable.readers`)."""
 TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "odomnet_paper": "OdomNet (paper architecture, all pairs)",
@@ -250,7 +251,7 @@ def nees_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int |
     out: dict[str, dict[str, dict[str, float | int | None]]] = {}
     for group in [*_groups([r.site for r in results]), OVERALL]:
         rows = {}
-        for mode in ("continuous", "intermittent"):
+        for mode in GPR_MODES:
             nees = [r.modes[mode].gpr_nees for r in results
                     if mode in r.modes and (group == OVERALL or r.site == group)]
             pooled = np.concatenate(nees) if nees else np.zeros(0)
@@ -265,7 +266,7 @@ def nees_line(doc: Mapping[str, Any]) -> str:
     """One line: is the GPR variance calibrated (overall mean NEES near 1)?"""
     row = doc.get("gpr_nees", {}).get(OVERALL, {})
     parts = [f"{m} {row[m]['mean']:.2f} (median {row[m]['median']:.2f}, {row[m]['n']} speeds)"
-             for m in ("continuous", "intermittent") if row.get(m, {}).get("mean") is not None]
+             for m in GPR_MODES if row.get(m, {}).get("mean") is not None]
     if not parts:
         return ""
     return ("GPR speed variance against the final trajectory's forward speed, mean NEES (1 when calibrated): "

@@ -10,6 +10,7 @@ from typing import ClassVar
 
 from gpr_common.config import Config, param
 from gpr_common.errors import ConfigError
+from gpr_fusion.factors import ROBUST_KERNELS
 
 
 @dataclass(frozen=True)
@@ -171,7 +172,7 @@ class FusionConfig(Config):
     gpr_sigma_min_mps: float = param(0.005, "floor of the GPR speed sigma", unit="m/s", lo=1e-6, hi=10.0)
     gpr_robust_kernel: str = param(
         "none", "M-estimator on the GPR factors: a GPR speed more than gpr_robust_k sigmas off pulls with a "
-        "bounded (huber) or vanishing (cauchy) force", choices=("none", "huber", "cauchy"),
+        "bounded (huber) or vanishing (cauchy) force", choices=ROBUST_KERNELS,
     )
     gpr_robust_k: float = param(1.345, "threshold of gpr_robust_kernel, in sigmas of the GPR speed", lo=0.01,
                                 hi=100.0)

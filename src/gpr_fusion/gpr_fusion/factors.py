@@ -89,8 +89,8 @@ def body_velocity_factor(
     """A `gtsam.CustomFactor` on selected rows of the interpolated body velocity.
 
     States with zero weight are left out of the factor's keys. Shapes: `measured`, `sigmas` (m,)
-    with m = len(rows). `robust`: (``"huber"`` or ``"cauchy"``, threshold k in sigmas) wraps
-    the Gaussian noise in that M-estimator (`robust_noise`); None keeps it Gaussian.
+    with m = len(rows). `robust`: (kernel, threshold k in sigmas) wraps the Gaussian noise in that
+    M-estimator (`robust_noise`); None or kernel ``"none"`` keeps it Gaussian.
     """
     terms = [
         (kp, kv, float(w)) for kp, kv, w in zip(pose_keys, velocity_keys, weights, strict=True) if w != 0.0

@@ -382,14 +382,17 @@ class FusionEstimator:
         out = gtsam.Values(self.recorded_values)
         out.update(self._frozen)
         if self._smoother is not None and self._record:
-            current = self._smoother.calculateEstimate()
-            window = gtsam.Values()
             for _, index, _ in self._window:
-                window.insert(X(index), current.atPose3(X(index)))
-                window.insert(V(index), current.atVector(V(index)))
-                window.insert(B(index), current.atConstantBias(B(index)))
-            out.update(window)
+                out.update(self._state_values(index))
         return out
+
+    def _state_values(self, index: int) -> gtsam.Values:
+        """The smoother's current estimate of keyframe `index`'s pose, velocity and bias."""
+        s, values = self._smoother, gtsam.Values()
+        values.insert(X(index), s.calculateEstimatePose3(X(index)))
+        values.insert(V(index), s.calculateEstimateVector(V(index)))
+        values.insert(B(index), s.calculateEstimateConstantBias(B(index)))
+        return values
 
     def history(self) -> TrajectoryHistory:
         """All keyframes since the start (or the last restart), smoothed where still in the window."""
@@ -592,13 +595,12 @@ class FusionEstimator:
             t_ns, index, _ = self._window.pop(0)
             self._history.append(*self._read_keyframe(index, t_ns))
             if self._record:
-                self._frozen.insert(X(index), self._smoother.calculateEstimatePose3(X(index)))
-                self._frozen.insert(V(index), self._smoother.calculateEstimateVector(V(index)))
-                self._frozen.insert(B(index), self._smoother.calculateEstimateConstantBias(B(index)))
+                self._frozen.insert(self._state_values(index))
 
     def _attach_gpr(self, graph: gtsam.NonlinearFactorGraph, t_ns: int) -> tuple[int, int]:
         c = self.config
         used = too_late = 0
+        robust = (c.gpr_robust_kernel, c.gpr_robust_k)
         keep: list[_GprObservation] = []
         stamps = [w[0] for w in self._window]
         for obs in self._gpr_pending:
@@ -612,7 +614,6 @@ class FusionEstimator:
             (t_a, a, _), (t_b, b, _) = self._window[j - 1], self._window[j]
             sigma = max(c.gpr_sigma_scale * math.sqrt(obs.variance), c.gpr_sigma_min_mps)
             alpha = interpolation_alpha(obs.t_mid_ns, t_a, t_b)
-            robust = None if c.gpr_robust_kernel == "none" else (c.gpr_robust_kernel, c.gpr_robust_k)
             graph.add(gpr_speed_factor((X(a), X(b)), (V(a), V(b)), alpha, obs.v_fwd_mps, sigma, robust))
             used += 1
         self._gpr_pending = keep
@@ -670,10 +671,8 @@ class FusionEstimator:
             self._reset(problem, t_ns, restart=False)
             return None
 
-        previous = self._state
-        previous_now = None
-        if reason != INIT and previous is not None:
-            previous_now = self._smoother.calculateEstimatePose3(X(previous.index))
+        previous = self._state  # None for the first keyframe of a graph
+        previous_now = self._smoother.calculateEstimatePose3(X(previous.index)) if previous is not None else None
         published = self._continuity.follow(t_ns, pose, previous_now)
         v_body = pose.rotation().matrix().T @ velocity
         R = published.rotation().matrix()  # the published frame: velocity and covariances follow it
