@@ -8,13 +8,17 @@ import sys
 
 import numpy as np
 import pytest
+import torch
 
-from gpr_odom.config import SITES, TrainConfig
+from gpr_common.errors import ConfigError
+from gpr_odom.config import SITES, ModelConfig, TrainConfig
 from gpr_odom.dataset import pairs_from_sequence
 from gpr_odom.errors import DatasetError
 from gpr_odom.train import (
     ROW_NOISE_FLOOR,
     assemble,
+    beta_nll,
+    pair_batch,
     row_noise,
     row_weights,
     sample_pairs,
@@ -183,3 +187,31 @@ def test_row_weights_are_each_sites_inverse_noise_profile_with_mean_one_and_at_m
         noise = np.maximum(row_noise(stream.traces) / np.median(row_noise(stream.traces)), ROW_NOISE_FLOOR)
         np.testing.assert_allclose(w[s] * noise, np.mean(1.0 / noise) ** -1, rtol=1e-4)
     assert np.all(w[SITES.index("nsh_b")] == 1.0)  # no nsh_b sequence: that site keeps flat weights
+
+
+def test_beta_nll_is_the_gaussian_nll_at_beta_0_and_its_variance_optimum_is_the_squared_error():
+    err = torch.tensor([0.03, -0.1])
+    scale = torch.tensor(0.1)
+    log_var = torch.log(torch.tensor([0.02, 0.05]) ** 2)
+    want = torch.mean(0.5 * (log_var - 2 * torch.log(scale) + err**2 / log_var.exp()))
+    assert float(beta_nll(err, log_var, scale, 0.0)) == pytest.approx(float(want), rel=1e-6)
+    lv = torch.zeros(2, requires_grad=True)
+    opt = torch.optim.SGD([lv], lr=0.5)
+    for _ in range(300):
+        opt.zero_grad()
+        beta_nll(err, lv, scale, 0.5).backward()
+        opt.step()
+    assert torch.allclose(lv.detach().exp(), err**2, rtol=1e-3)
+
+
+def test_a_beta_nll_run_trains_a_variance_head_and_is_refused_without_one(two_runs):
+    ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8)
+    cfg = TrainConfig(epochs=1, batch_size=16, pairs_per_epoch=32, loss="beta_nll")
+    with pytest.raises(ConfigError, match="variance_head"):
+        train_odomnet(ts, train_cfg=cfg, progress=False)
+    result = train_odomnet(ts, model_cfg=ModelConfig(variance_head=True), train_cfg=cfg, progress=False)
+    prev, curr = pair_batch(ts, np.arange(4), torch.device("cpu"))
+    with torch.no_grad():
+        dist, log_var = result.model.forward_with_log_var(prev, curr, torch.from_numpy(ts.site[:4]))
+    assert dist.shape == log_var.shape == (4,) and torch.isfinite(log_var).all()
+    assert torch.equal(dist, result.model(prev, curr, torch.from_numpy(ts.site[:4])))

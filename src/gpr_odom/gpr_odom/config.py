@@ -19,6 +19,7 @@ SITES = ("gates_g", "nsh_b", "nsh_h")
 DIRECTION_SOURCES = ("wheel", "none")
 DEVICES = ("auto", "cpu", "cuda")
 ARCHITECTURES = ("block", "paper")
+LOSSES = ("rmse", "beta_nll")
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,11 @@ class ModelConfig(Config):
         64, "width of the hidden layer of the regression head", unit="units", lo=4, hi=4096
     )
     dropout: float = param(0.1, "dropout before the regression head's output layer", lo=0.0, hi=0.9)
+    variance_head: bool = param(
+        False, "the head also regresses the log variance of its distance (heteroscedastic; trained by "
+        "TrainConfig.loss beta_nll): a pair over ground with nothing to read gets a wide variance instead of "
+        "pulling the mean towards the label average",
+    )
     sites: tuple[str, ...] = param(SITES, "sites with a learned scale, in index order (one more = unknown)")
     step_traces: int = param(8, "block: traces k between the two windows (the preprocessing's pair_step_traces)",
                              unit="traces", lo=1, hi=1024)
@@ -163,6 +169,14 @@ class TrainConfig(Config):
         "better here than a long one)", unit="epochs", lo=1, hi=10000,
     )
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)
+    loss: str = param(
+        "rmse", "rmse: the root mean squared distance error; beta_nll: the Gaussian negative log-likelihood of "
+        "the distance under the head's own variance, each pair weighted by that variance to the power nll_beta "
+        "(Seitzer et al., 2022), so that pairs the traces cannot read stop dominating the fit (needs "
+        "ModelConfig.variance_head)", choices=LOSSES,
+    )
+    nll_beta: float = param(0.5, "beta_nll: the exponent of the variance weight (0 = plain NLL, 1 = MSE-like "
+                            "gradients for the mean)", lo=0.0, hi=1.0)
     lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
     val_sequences: int = param(

@@ -135,7 +135,8 @@ class BlockReader(nn.Module):
     mean and the max over the map, then the regression head.
 
     Shape:
-        prev, curr ``(B, R, W)`` (rows already weighted) -> ``(B,)`` standardised distance.
+        prev, curr ``(B, R, W)`` (rows already weighted) -> ``(B, 1)`` standardised distance, or ``(B, 2)`` with
+        its standardised log variance (``cfg.variance_head``).
     """
 
     def __init__(self, cfg: ModelConfig) -> None:
@@ -159,7 +160,7 @@ class BlockReader(nn.Module):
         for _ in range(len(cfg.channels) - 1):
             n_cols //= 2
         self.head = nn.Sequential(nn.Linear(2 * c * n_cols, cfg.fc_hidden), nn.ReLU(), nn.Dropout(cfg.dropout),
-                                  nn.Linear(cfg.fc_hidden, 1))
+                                  nn.Linear(cfg.fc_hidden, 2 if cfg.variance_head else 1))
 
     def forward(self, prev: torch.Tensor, curr: torch.Tensor) -> torch.Tensor:
         block = torch.cat([prev, curr[:, :, prev.shape[2] - self.k :]], dim=2)  # (B, R, W + k)
@@ -167,7 +168,7 @@ class BlockReader(nn.Module):
         f = self.body(torch.matmul(self.resample, x)[:, None])  # (B, C, T', N')
         # pooled over squared time only: the head sees where along the block a diffraction lies (the label is
         # the distance over the central k traces, and the speed may change across the block)
-        return self.head(torch.cat([f.mean(dim=2), f.amax(dim=2)], dim=1).flatten(1))[:, 0]
+        return self.head(torch.cat([f.mean(dim=2), f.amax(dim=2)], dim=1).flatten(1))
 
 
 class GprOdomNet(nn.Module):
@@ -219,7 +220,7 @@ class GprOdomNet(nn.Module):
             nn.Linear(c * self.cfg.depth_bins + c, self.cfg.fc_hidden),
             nn.ReLU(),
             nn.Dropout(self.cfg.dropout),
-            nn.Linear(self.cfg.fc_hidden, 1),
+            nn.Linear(self.cfg.fc_hidden, self.n_outputs),
         )
 
     @property
@@ -262,9 +263,21 @@ class GprOdomNet(nn.Module):
         unit RMS -> ``(B, R, W)``."""
         return normalise(remove_mean_trace(x) if self.cfg.remove_mean_trace else x)
 
+    @property
+    def n_outputs(self) -> int:
+        """Outputs of the regression head: the distance, and its log variance with ``cfg.variance_head``."""
+        return 2 if self.cfg.variance_head else 1
+
     def forward(
         self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None = None
     ) -> torch.Tensor:
+        return self.forward_with_log_var(prev, curr, site)[0]
+
+    def forward_with_log_var(
+        self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The distance ``(B,)`` [m] and, with ``cfg.variance_head``, the log of its variance ``(B,)`` [log m^2]
+        (None without)."""
         self.check_input(prev, curr, site)
         b = prev.shape[0]
         if site is None:
@@ -272,16 +285,20 @@ class GprOdomNet(nn.Module):
         if self.cfg.whiten_rows:
             w = self.row_weight[site][:, :, None]
             prev, curr = prev * w, curr * w
-        scale = torch.exp(self.site_log_scale[site])
+        log_scale = self.site_log_scale[site]
         if self.cfg.architecture == "block":
-            return (self.label_mean_m + self.label_std_m * self.block(prev, curr)) * scale
-        f = self.features(torch.cat([prev, curr], dim=0))
-        f1, f2 = f[:b], f[b:]
-        d = self.attention((f1 - f2).abs())
-        dissimilar = self.depth_bins(d.mean(dim=3)).flatten(1)  # (B, C * bins)
-        similar = nn.functional.cosine_similarity(f1.flatten(2), f2.flatten(2), dim=2, eps=1e-6)  # (B, C)
-        y = self.head(torch.cat([dissimilar, similar], dim=1))[:, 0]
-        return (self.label_mean_m + self.label_std_m * y) * scale
+            y = self.block(prev, curr)
+        else:
+            f = self.features(torch.cat([prev, curr], dim=0))
+            f1, f2 = f[:b], f[b:]
+            d = self.attention((f1 - f2).abs())
+            dissimilar = self.depth_bins(d.mean(dim=3)).flatten(1)  # (B, C * bins)
+            similar = nn.functional.cosine_similarity(f1.flatten(2), f2.flatten(2), dim=2, eps=1e-6)  # (B, C)
+            y = self.head(torch.cat([dissimilar, similar], dim=1))
+        dist = (self.label_mean_m + self.label_std_m * y[:, 0]) * torch.exp(log_scale)
+        if not self.cfg.variance_head:
+            return dist, None
+        return dist, y[:, 1] + 2.0 * (torch.log(self.label_std_m) + log_scale)
 
     def fused(self) -> GprOdomNet:
         """An eval-mode copy with each conv + batch norm folded into one conv (same outputs, faster)."""

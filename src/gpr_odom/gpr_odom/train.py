@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from gpr_common.errors import ConfigError
 from gpr_odom.config import ModelConfig, TrainConfig
 from gpr_odom.dataset import SequencePairs, TraceStream, normalise_window, white_noise_sigma
 from gpr_odom.epochs import EpochRun
@@ -386,6 +387,15 @@ def row_weights(ts: TrainingSet, train_idx: np.ndarray, rows: int) -> np.ndarray
     return (out / out.mean(axis=1, keepdims=True)).astype(np.float32)
 
 
+def beta_nll(err_m: torch.Tensor, log_var: torch.Tensor, scale_m: torch.Tensor, beta: float) -> torch.Tensor:
+    """The beta-weighted Gaussian negative log-likelihood (Seitzer et al., 2022) of errors ``err_m`` (B,) [m]
+    under variances ``exp(log_var)`` (B,) [m^2], in units of ``scale_m`` (the label spread): each pair's
+    NLL times its variance (not differentiated) to the power ``beta``, averaged."""
+    lv = log_var - 2.0 * torch.log(scale_m)
+    nll = 0.5 * (lv + (err_m / scale_m) ** 2 * torch.exp(-lv))
+    return torch.mean(nll * torch.exp(beta * lv).detach()) if beta > 0 else torch.mean(nll)
+
+
 def _cosine(done: float) -> float:
     """Learning-rate factor at training progress ``done`` in [0, 1]: cosine from 1 down to 0.05."""
     return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(max(done, 0.0), 1.0)))
@@ -407,6 +417,9 @@ def train_odomnet(
     """Train a fresh GPR-OdomNet on ``ts``; every epoch's figures go to ``log_path`` (JSON lines)."""
     mcfg = model_cfg if model_cfg is not None else ModelConfig()
     tcfg = train_cfg if train_cfg is not None else TrainConfig()
+    if (tcfg.loss == "beta_nll") != mcfg.variance_head:
+        raise ConfigError(f"gpr_odom_train.loss {tcfg.loss!r} needs gpr_odom_model.variance_head "
+                          f"{tcfg.loss == 'beta_nll'}, got {mcfg.variance_head}")
     device = pick_device(tcfg.device)
     if device.type == "cpu":
         torch.set_num_threads(tcfg.num_threads)
@@ -444,14 +457,16 @@ def train_odomnet(
                     prev = prev + sigma * torch.randn_like(prev)
                     curr = curr + sigma * torch.randn_like(curr)
                 site = np.where(rng.random(n) < tcfg.site_dropout, model.unknown_site, site)
-                pred = model(prev, curr, torch.from_numpy(site).to(device))
-                loss = torch.sqrt(torch.mean((pred - torch.from_numpy(target).to(device)) ** 2) + 1e-12)
+                pred, log_var = model.forward_with_log_var(prev, curr, torch.from_numpy(site).to(device))
+                err = pred - torch.from_numpy(target).to(device)
+                rmse_t = torch.sqrt(torch.mean(err**2) + 1e-12)
+                loss = rmse_t if log_var is None else beta_nll(err, log_var, model.label_std_m, tcfg.nll_beta)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
                 if kept is not model:
                     _ema_update(kept, model, tcfg.ema_decay)
-                losses.append(float(loss.detach()))
+                losses.append(float(rmse_t.detach()))
                 if run.over_budget():
                     break
             val_rmse = rmse(predict(kept, ts, val_idx, device=device), ts.target_m[val_idx])

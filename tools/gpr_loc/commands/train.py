@@ -58,7 +58,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _odom_arguments(p: argparse.ArgumentParser) -> None:
-    from gpr_odom.config import ARCHITECTURES, ModelConfig, TrainConfig
+    from gpr_odom.config import ARCHITECTURES, LOSSES, ModelConfig, TrainConfig
 
     d = TrainConfig()
     p.add_argument("--architecture", choices=ARCHITECTURES, default=ModelConfig().architecture,
@@ -85,6 +85,9 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pairs-per-epoch", type=int, default=d.pairs_per_epoch, metavar="N",
                    help="training pairs cut from the trace streams per epoch, any offset and speed factor "
                         f"(0: one pass over the fixed pairs; default {d.pairs_per_epoch})")
+    p.add_argument("--loss", choices=LOSSES, default=d.loss,
+                   help="rmse, or beta_nll: the network also regresses its own variance, and pairs it cannot read "
+                        f"weigh less (default {d.loss})")
     p.add_argument("--patience", type=int, default=d.patience,
                    help=f"early-stopping patience (default {d.patience})")
     p.add_argument("--val-sequences", type=int, default=d.val_sequences, metavar="N",
@@ -168,9 +171,11 @@ def _main_odom(args: argparse.Namespace) -> int:
 
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
-                       device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch)
+                       device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch,
+                       loss=args.loss)
     overrides = preproc_overrides(args.params)
-    mcfg, lcfg, pcfg = ModelConfig(architecture=args.architecture), LabelConfig(), PreprocConfig(**overrides)
+    mcfg = ModelConfig(architecture=args.architecture, variance_head=tcfg.loss == "beta_nll")
+    lcfg, pcfg = LabelConfig(), PreprocConfig(**overrides)
     out = args.out if args.out is not None else shipped_weights_path()
     t0 = time.monotonic()
     if args.data:

@@ -1,0 +1,124 @@
+"""Analysis: how much of the GPR odometry error no reader can remove (pairs with nothing under the track).
+
+Run (from the repository root): ``python bench/bench_gpr_floor.py [--split val|test] [--weights W]``
+(the benchmark split, generated into data/benchmark when missing).
+
+A B-scan pair can show the speed only through the echoes of reflectors the antenna passes (points,
+pipes, rebar; planar interfaces look the same at every speed). The truth sidecar holds each trace's
+noise-free reflector energy (counts^2 summed over its samples); per pair this script sums it over the
+pair's k + W traces and divides by the white noise's variance (``noise_sigma_counts``^2): the SNR a
+matched filter that knew the echoes' exact shape would reach on the whole block. Below
+``--empty-snr`` (default 1: under one noise sigma even for that filter) the traces say nothing about
+the speed, and no reader of the pair can do better than one constant per site. That gives floors,
+per site and overall:
+
+- **ungated RMSE floor**: the RMSE over all pairs of a reader that is exact on every other pair and
+  reads the best constant (the mean of their labels, an oracle's choice) on the empty ones;
+- **standstill on empty ground**: the share of standing pairs (truth < 1 cm) that are empty. A reader
+  cannot tell those from moving empty pairs, so it either reads them as moving (standstill mean up)
+  or reads every empty pair as 0 (the ungated floor becomes ``rmse_if_empty_read_0``).
+
+With ``--weights`` (default: the shipped GPR-OdomNet) it also prints the network's RMSE on the pairs
+that are not empty, moving ones only, beside the wheel encoder's on the same pairs: what is left
+to the reader where the traces can say.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+SITES = ("gates_g", "nsh_b", "nsh_h")
+STANDING_M = 0.01
+DATA_DIR = Path("data/benchmark")
+
+
+def pair_snr(truth: dict, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray, half_window: int) -> np.ndarray:
+    """Matched-filter SNR (N,) of the reflector echoes of the pairs whose window stamps are ``t_prev_ns``,
+    ``t_curr_ns`` (N,): the noise-free reflector energy of the traces from half a window before the first
+    stamp to half a window after the second, over the white noise's variance per sample."""
+    t = truth["trace_t_ns"]
+    energy = truth["trace_reflector_energy"] / float(truth["noise_sigma_counts"]) ** 2
+    lo = np.clip(np.searchsorted(t, t_prev_ns) - half_window, 0, t.size)
+    hi = np.clip(np.searchsorted(t, t_curr_ns) + half_window, 0, t.size)
+    csum = np.concatenate([[0.0], np.cumsum(energy)])
+    return csum[hi] - csum[lo]
+
+
+def block_mean_m(truth: dict, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray, half_window: int) -> np.ndarray:
+    """The pair's displacement (N,) [m] if the cart kept, between the window stamps, the mean speed it had over
+    the pair's whole block (half a window before the first stamp to half a window after the second)."""
+    t, s = truth["trace_t_ns"], truth["trace_abs_dist_m"]
+    ip, ic = np.searchsorted(t, t_prev_ns), np.searchsorted(t, t_curr_ns)
+    lo, hi = np.clip(ip - half_window, 0, t.size - 1), np.clip(ic + half_window, 0, t.size - 1)
+    return (s[hi] - s[lo]) / np.maximum(hi - lo, 1) * (ic - ip)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--split", choices=("val", "test"), default="val", help="benchmark split (default val)")
+    parser.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped)")
+    parser.add_argument("--empty-snr", type=float, default=1.0, help="matched-filter SNR of a pair's reflector "
+                        "echoes below which it counts as empty (default 1)")
+    args = parser.parse_args()
+
+    from gpr_odom.dataset import load_pairs
+    from gpr_odom.inference import OdomEstimator
+    from gpr_sim.benchmark import load_benchmark
+    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.truth import truth_path
+
+    rows: dict[str, list[np.ndarray]] = {}
+    for entry in load_benchmark().select(split=args.split):
+        folder = DATA_DIR / sequence_name(entry.config())
+        if not (folder.is_dir() and truth_path(folder).is_file()):
+            folder = simulate_to(DATA_DIR, entry.config(), overwrite=folder.exists())
+        sp, = load_pairs([folder])
+        ok = sp.labels.valid
+        with np.load(truth_path(folder)) as z:
+            z = dict(z)
+        snr = pair_snr(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
+        mean_m = block_mean_m(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
+        est = OdomEstimator.from_file(args.weights, site=entry.site)
+        net, _ = est.estimate_batch(sp.windows[sp.prev_idx[ok]].astype(np.float32),
+                                    sp.windows[sp.curr_idx[ok]].astype(np.float32))
+        cols = (np.abs(sp.labels.dist_m[ok]), np.abs(sp.labels.wheel_m[ok]), net, snr, mean_m)
+        for key in (entry.site, "overall"):
+            rows.setdefault(key, []).append(np.stack(cols))
+
+    print(f"split {args.split}; empty: matched-filter SNR of the reflector echoes < {args.empty_snr:g}; "
+          "distances per pair in cm")
+    print(f"{'group':8s} {'pairs':>6s} {'empty':>6s} {'label sd':>8s} {'floor':>6s} {'floor@0':>7s} "
+          f"{'still empty':>11s} | {'block mean':>10s} {'net':>6s} {'net/mean':>8s} {'wheel':>6s} {'net all':>7s}")
+    for key in (*SITES, "overall"):
+        if key not in rows:
+            continue
+        truth, wheel, net, snr, mean_m = np.concatenate(rows[key], axis=1)
+        empty = snr < args.empty_snr
+        # per site the best constant on its empty pairs (overall: each site's own)
+        floor_sse = floor0_sse = 0.0
+        for site in SITES if key == "overall" else (key,):
+            site_rows = rows.get(site, [])
+            if not site_rows:
+                continue
+            t_s, _, _, s_s, _ = np.concatenate(site_rows, axis=1)
+            e_s = t_s[s_s < args.empty_snr]
+            floor_sse += float(np.sum((e_s - e_s.mean()) ** 2)) if e_s.size else 0.0
+            floor0_sse += float(np.sum(e_s**2))
+        still = truth < STANDING_M
+        readable = ~empty & ~still
+        rmse = lambda a, b: 100 * float(np.sqrt(np.mean((a - b) ** 2)))  # noqa: E731
+        sd = 100 * truth[empty].std() if empty.any() else 0.0
+        print(f"{key:8s} {truth.size:6d} {100 * empty.mean():5.1f}% {sd:8.2f} "
+              f"{100 * np.sqrt(floor_sse / truth.size):6.2f} {100 * np.sqrt(floor0_sse / truth.size):7.2f} "
+              f"{100 * np.mean(empty[still]):10.1f}% | {rmse(mean_m[readable], truth[readable]):10.2f} "
+              f"{rmse(net[readable], truth[readable]):6.2f} {rmse(net[readable], mean_m[readable]):8.2f} "
+              f"{rmse(wheel[readable], truth[readable]):6.2f} {rmse(net, truth):7.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""bench/bench_gpr_floor.py: the matched-filter SNR of a pair's block and its block-mean displacement."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_PATH = Path(__file__).resolve().parents[2] / "bench" / "bench_gpr_floor.py"
+_spec = importlib.util.spec_from_file_location("bench_gpr_floor", _PATH)
+floor = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(floor)
+
+
+def _truth(dist_m: np.ndarray, energy: np.ndarray) -> dict:
+    return {"trace_t_ns": np.arange(dist_m.size, dtype=np.int64) * 50_000_000, "trace_abs_dist_m": dist_m,
+            "trace_reflector_energy": energy, "noise_sigma_counts": np.float64(2.0)}
+
+
+def test_a_pairs_snr_is_its_blocks_reflector_energy_over_the_noise_variance():
+    energy = np.zeros(200)
+    energy[100:110] = 8.0  # ten traces of echo, 2 each in noise-variance units
+    truth = _truth(np.arange(200) * 0.03, energy)
+    t = truth["trace_t_ns"]
+    snr = floor.pair_snr(truth, t[[80, 150]], t[[88, 158]], 32)  # blocks [48, 120) and [118, 190)
+    assert snr == pytest.approx([20.0, 0.0])
+
+
+def test_the_block_mean_displacement_is_exact_at_constant_speed_and_the_blocks_average_when_it_changes():
+    truth = _truth(np.arange(200) * 0.03, np.zeros(200))
+    t = truth["trace_t_ns"]
+    assert floor.block_mean_m(truth, t[[80]], t[[88]], 32) == pytest.approx([0.24])
+    j = np.arange(200, dtype=float)
+    truth = _truth(1e-5 * j**3, np.zeros(200))  # the speed changes along the block (not linearly)
+    got = floor.block_mean_m(truth, t[[80]], t[[88]], 32)
+    assert got == pytest.approx([(truth["trace_abs_dist_m"][120] - truth["trace_abs_dist_m"][48]) / 72 * 8])
+    assert got != pytest.approx(truth["trace_abs_dist_m"][88] - truth["trace_abs_dist_m"][80])
