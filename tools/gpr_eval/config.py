@@ -24,6 +24,11 @@ from typing import ClassVar
 from gpr_common.config import Config, param
 
 MODES = ("imu_we", "continuous", "intermittent")
+REFERENCE_MODES = ("oracle_gpr", "imu_we_exact_wheel")
+"""The ceilings run beside the modes (`EvalConfig.references`): continuous fusion with each pair's total-station
+distance (``oracle_gpr``), and IMU+WE with the wheel reading the true forward speed (``imu_we_exact_wheel``;
+generated sequences only: it needs the truth sidecar)."""
+GPR_FUSED_MODES = ("continuous", "intermittent", "oracle_gpr")
 GATE_VARIANTS = ("hvs", "hv", "hs", "vs")
 GPR_SOURCES = ("network", "oracle")
 
@@ -69,6 +74,12 @@ class EvalConfig(Config):
                              unit="threads", lo=1, hi=64)
     plot_pairs: int = param(8, "B-scan pairs shown per sequence in the gate-decision plot", unit="pairs",
                             lo=2, hi=32)
+
+    references: bool = param(
+        True, "also run the ceilings (`REFERENCE_MODES`): continuous fusion with every pair's total-station distance "
+        "and IMU+WE with the wheel reading the true forward speed (generated sequences only), and report the share "
+        "of the reachable gain each mode captures",
+    )
 
     # Analysis only (never a default): what GPR quality fusion needs, from labels instead of the network.
     model_based_reader: bool = param(

@@ -10,6 +10,11 @@ networks on every pair, the pairs' directions and labels. Each mode is then one 
 - ``continuous``: the velocity of every pair the graph emits (odom node ``gate: false``);
 - ``intermittent``: only the pairs the gate (HVS-Net by default) marks salient (``gate: true``).
 
+Two ceilings run beside them (`REFERENCE_MODES`, ``EvalConfig.references``): ``oracle_gpr``, continuous fusion
+with every pair's total-station distance (what a perfect GPR reader would give this graph), and
+``imu_we_exact_wheel``, IMU+WE with the wheel reading the true forward body speed (what any forward-speed sensor
+could give at best; generated sequences only, from their truth sidecar).
+
 For analysis only, ``EvalConfig.gpr_source: oracle`` fuses distances made from the pairs' labels
 with a chosen scale bias and noise instead of the network's (`gpr_eval.pairs.oracle_pairs`): what
 GPR quality the fusion graph needs (``bench/bench_gpr_oracle.py``).
@@ -23,6 +28,7 @@ the parameters file sets to a non-default value.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +39,7 @@ import numpy as np
 from bag_convert import read_sequence
 from bag_convert.wheel import forward_speed
 from gpr_eval.ate import AteResult, position_ate, track_length_m
-from gpr_eval.config import GATE_VARIANTS, MODES, EvalConfig
+from gpr_eval.config import GATE_VARIANTS, GPR_FUSED_MODES, MODES, REFERENCE_MODES, EvalConfig
 from gpr_eval.consistency import gpr_nees
 from gpr_eval.errors import EvalError, ModelsError
 from gpr_eval.feed import FusionRun, SensorStreams, run_fusion
@@ -107,10 +113,14 @@ class PipelineConfig:
         return PreprocConfig(**values)
 
     def fusion_for(self, mode: str) -> FusionConfig:
-        """The fusion config of a mode (GPR on or off; covariances as the evaluation asks)."""
-        if mode not in MODES:
-            raise EvalError(f"unknown mode {mode!r} (known: {', '.join(MODES)})")
-        return self.fusion.replace(use_gpr=mode != "imu_we", compute_covariance=self.eval.compute_covariance)
+        """The fusion config of a mode or reference mode (GPR on or off; covariances as the evaluation asks)."""
+        if mode not in MODES + REFERENCE_MODES:
+            raise EvalError(f"unknown mode {mode!r} (known: {', '.join(MODES + REFERENCE_MODES)})")
+        return self.fusion.replace(use_gpr=mode in GPR_FUSED_MODES, compute_covariance=self.eval.compute_covariance)
+
+    def modes(self, modes: tuple[str, ...] = MODES) -> tuple[str, ...]:
+        """``modes`` and, with ``eval.references``, the reference modes after them."""
+        return tuple(modes) + (REFERENCE_MODES if self.eval.references else ())
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,6 +145,9 @@ class PreparedSequence:
     thresholds: dict[str, float]
     stage_s: dict[str, float]
     dropped_rows: int
+    exact_wheel_v_mps: np.ndarray | None = None
+    """The true forward body speed at the wheel stamps (W,) [m/s] (``imu_we_exact_wheel``); None without a
+    truth sidecar (real data)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -286,7 +299,18 @@ def prepare_sequence(
         name=seq.name, site=seq.site, folder=str(folder), duration_s=_span_s(streams), length_m=length,
         streams=streams, gt_t_ns=ts.t_ns, gt_p_m=ts.pos_m, pairs=table, bscan=bscan, models=models,
         thresholds=thresholds, stage_s=stage, dropped_rows=len(seq.dropped),
+        exact_wheel_v_mps=_true_forward_speed(Path(folder), streams.wheel_t_ns),
     )
+
+
+def _true_forward_speed(folder: Path, t_ns: np.ndarray) -> np.ndarray | None:
+    """The truth sidecar's forward body speed at stamps ``t_ns`` (N,) [m/s]; None without a sidecar."""
+    from gpr_sim.truth import load_truth, truth_path
+
+    if not truth_path(folder).is_file():
+        return None
+    truth = load_truth(folder)
+    return np.interp(t_ns.astype(np.float64), truth.t_ns.astype(np.float64), truth.v_body_mps[:, 0])
 
 
 def _check_shape(what: str, model: tuple[int, int], pairs: tuple[int, ...]) -> None:
@@ -301,6 +325,10 @@ def mode_unavailable(
     """Why a mode cannot run on this sequence (missing weights, no pairs), or None."""
     if mode == "imu_we":
         return None
+    if mode == "imu_we_exact_wheel":
+        return None if prepared.exact_wheel_v_mps is not None else "no true wheel speed (not a generated sequence)"
+    if mode == "oracle_gpr":
+        return None if len(prepared.pairs) else "no B-scan pairs"
     if "odom" not in prepared.models and gpr_source == "network":
         return "no GPR-OdomNet weights" if len(prepared.pairs) else "no B-scan pairs"
     if mode == "intermittent" and gate_variant not in prepared.models:
@@ -326,12 +354,17 @@ def evaluate_prepared(
         if why is not None:
             skipped[mode] = why
             continue
-        gpr = None
+        gpr, streams = None, prepared.streams
         if mode == "continuous":
             gpr = observations(table, np.ones(len(table), bool), latency_s=ev.gpr_latency_s)
         elif mode == "intermittent":
             gpr = observations(table, table.salient[ev.gate_variant], latency_s=ev.gpr_latency_s)
-        run = run_fusion(prepared.streams, gpr, cfg.fusion_for(mode), ev)
+        elif mode == "oracle_gpr":
+            exact = oracle_pairs(prepared.pairs, bias=0.0, noise_m=0.0, seed=0, name=prepared.name)
+            gpr = observations(exact, np.ones(len(exact), bool), latency_s=ev.gpr_latency_s)
+        elif mode == "imu_we_exact_wheel":
+            streams = dataclasses.replace(streams, wheel_v_mps=prepared.exact_wheel_v_mps)
+        run = run_fusion(streams, gpr, cfg.fusion_for(mode), ev)
         stage[f"fusion_{mode}"] = run.wall_s
         t0 = time.perf_counter()
         h = run.final
@@ -340,7 +373,7 @@ def evaluate_prepared(
         causal = position_ate(run.causal_t_ns, run.causal_p_m, prepared.gt_t_ns, prepared.gt_p_m,
                               max_gap_s=ev.max_interp_gap_s, min_matched=ev.min_matched)
         stage["ate"] = stage.get("ate", 0.0) + time.perf_counter() - t0
-        nees = gpr_nees(gpr, run.final, cfg.fusion_for(mode)) if gpr is not None else np.zeros(0)
+        nees = gpr_nees(gpr, run.final, cfg.fusion_for(mode)) if mode in MODES and gpr is not None else np.zeros(0)
         results[mode] = ModeResult(mode, run, ate, causal, 0 if gpr is None else len(gpr), nees)
     return SequenceResult(
         name=prepared.name, site=prepared.site, folder=prepared.folder, duration_s=prepared.duration_s,

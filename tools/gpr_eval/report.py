@@ -7,7 +7,10 @@
   each update), each mode -> m; ``lateral_steps``: mode -> final / published ->
   ``max_lateral_step_m`` and ``steps_over_10cm`` (`gpr_eval.trajectories`); ``batch``: mode ->
   the batch solve's iterations, error at the online estimate and at the solution, failure;
-- ``weighted_ate_m`` / ``weighted_ate_causal_m``: per site and ``overall``, mode -> m (eq. 7);
+- ``weighted_ate_m`` / ``weighted_ate_causal_m``: per site and ``overall``, mode -> m (eq. 7), the
+  reference modes (``reference_modes``: ``oracle_gpr``, ``imu_we_exact_wheel``) beside the three;
+- ``gain_captured``: per site and ``overall``, per GPR mode (and ``oracle_gpr``, 1 by construction),
+  (IMU+WE - mode) / (IMU+WE - oracle_gpr): the share of what exact GPR distances would gain;
 - ``displacement_rmse_cm``: per site and ``overall``, for ``odomnet`` (all pairs), the gates
   ``hvs`` ``hv`` ``hs`` ``vs`` (the pairs each keeps) and ``wheel_encoder`` (the encoder over
   the same pair intervals), ``model_based`` (the model-based reader over every pair, 0 where it
@@ -42,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from gpr_eval.ate import weighted_ate
-from gpr_eval.config import GATE_VARIANTS, MODES
+from gpr_eval.config import GATE_VARIANTS, MODES, REFERENCE_MODES
 from gpr_eval.errors import ResultsError
 from gpr_eval.trajectories import step_summary
 
@@ -68,6 +71,7 @@ PAPER_TABLE_TWO = {
     "intermittent": {"gates_g": 0.287, "nsh_b": 0.564, "nsh_h": 0.458, OVERALL: 0.368},
 }
 GPR_MODES = tuple(m for m in MODES if m != "imu_we")
+ALL_MODES = MODES + REFERENCE_MODES
 EXTRA_READERS = ("odomnet_paper", "model_based")
 """Readers evaluated beside the shipped GPR-OdomNet but not fused (`gpr_eval.pairs.PairTable.readers`)."""
 TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "odomnet_paper": "OdomNet (paper architecture, all pairs)",
@@ -77,7 +81,9 @@ TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "odomnet_paper": "OdomNet (
                    "model_based_read": "Model-based reader (the pairs it reads)",
                    "wheel_encoder": "Wheel encoder (same pairs)"}
 TABLE_TWO_NAMES = {"imu_we": "IMU & Wheel Encoder", "continuous": "OdomNet (continuous fusion)",
-                   "intermittent": "HVS-OdomNet (intermittent fusion)"}
+                   "intermittent": "HVS-OdomNet (intermittent fusion)",
+                   "oracle_gpr": "Ceiling: continuous fusion of exact GPR distances",
+                   "imu_we_exact_wheel": "Ceiling: IMU & a wheel reading the true speed"}
 
 
 def _num(x: float | None, digits: int = 6) -> float | None:
@@ -101,8 +107,8 @@ def sequence_entry(r) -> dict[str, Any]:  # noqa: ANN001 - gpr_eval.pipeline.Seq
         "site": r.site,
         "length_m": _num(r.length_m, 3),
         "duration_s": _num(r.duration_s, 3),
-        "ate_m": {m: _num(r.modes[m].ate.ate_m) if m in r.modes else None for m in MODES},
-        "ate_causal_m": {m: _num(r.modes[m].ate_causal.ate_m) if m in r.modes else None for m in MODES},
+        "ate_m": {m: _num(r.modes[m].ate.ate_m) if m in r.modes else None for m in ALL_MODES},
+        "ate_causal_m": {m: _num(r.modes[m].ate_causal.ate_m) if m in r.modes else None for m in ALL_MODES},
         "lateral_steps": {m: {"final": step_summary(r.modes[m].ate), "published": step_summary(r.modes[m].ate_causal)}
                           for m in r.modes},
         "batch": {m: _batch_entry(r.modes[m].run.batch) for m in r.modes},
@@ -137,8 +143,8 @@ def weighted_table(entries: Sequence[Mapping[str, Any]], key: str = "ate_m") -> 
     for group in [*_groups([e["site"] for e in entries]), OVERALL]:
         sel = [e for e in entries if group in (OVERALL, e["site"])]
         row: dict[str, float | None] = {}
-        for mode in MODES:
-            ates = [e[key][mode] for e in sel]
+        for mode in ALL_MODES:
+            ates = [e[key].get(mode) for e in sel]
             ok = all(a is not None for a in ates) and all((e["length_m"] or 0) > 0 for e in sel)
             row[mode] = _num(weighted_ate(ates, [e["length_m"] for e in sel])) if ok and sel else None
         out[group] = row
@@ -328,6 +334,19 @@ ORDER_MARGIN_M = 0.001
 resolution: smaller differences are ties, not an ordering."""
 
 
+def gain_captured(weighted: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, float | None]]:
+    """Per group and GPR mode, the share of the reachable gain it captured: (IMU+WE - mode) / (IMU+WE -
+    oracle_gpr); None where a number is missing or the ceiling is not below IMU+WE."""
+    out: dict[str, dict[str, float | None]] = {}
+    for group, row in weighted.items():
+        base, ceiling = row.get("imu_we"), row.get("oracle_gpr")
+        reachable = None if base is None or ceiling is None else base - ceiling
+        out[group] = {m: _num((base - row[m]) / reachable, 4)
+                      if reachable is not None and reachable > 0 and row.get(m) is not None else None
+                      for m in (*GPR_MODES, "oracle_gpr")}
+    return out
+
+
 def ordering(weighted: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, bool | None]]:
     """Per group: intermittent < continuous, continuous < IMU+WE (each by at least `ORDER_MARGIN_M`), and both
     (None where a number is missing)."""
@@ -360,8 +379,10 @@ def build_results(
         "models": {"ids": models, "thresholds": thresholds, "gate_variant": gate},
         "config": dict(config),
         "modes": list(MODES),
+        "reference_modes": [m for m in REFERENCE_MODES if any(m in r.modes for r in results)],
         "sequences": entries,
         "weighted_ate_m": weighted,
+        "gain_captured": gain_captured(weighted),
         "weighted_ate_causal_m": weighted_table(entries, "ate_causal_m"),
         "ordering": ordering(weighted),
         "displacement_rmse_cm": displacement_table(results),
@@ -436,7 +457,31 @@ def table_two_markdown(doc: Mapping[str, Any], key: str = "weighted_ate_m") -> s
             ours = _f(table.get(g, {}).get(name)) if name in MODES else "—"
             cells.append(f"{ours} | {_f(row.get(g))}")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    for name in REFERENCE_MODES:
+        if any(table.get(g, {}).get(name) is not None for g in groups):
+            lines.append(f"| {TABLE_TWO_NAMES[name]} | " + " | ".join(f"{_f(table.get(g, {}).get(name))} | —"
+                                                                        for g in groups) + " |")
     return "\n".join(lines)
+
+
+def gain_line(doc: Mapping[str, Any]) -> str:
+    """One sentence: the share of the reachable gain (IMU+WE down to the exact-GPR ceiling) each GPR mode captured."""
+    gain, weighted = doc.get("gain_captured", {}), doc.get("weighted_ate_m", {})
+    overall = weighted.get(OVERALL, {})
+    if overall.get("oracle_gpr") is None:
+        return ""
+    parts = []
+    for group, row in gain.items():
+        pct = {m: "n/a" if row.get(m) is None else f"{100 * row[m]:.0f} %" for m in GPR_MODES}
+        parts.append(f"{group} {pct['continuous']} / {pct['intermittent']}")
+    wheel = overall.get("imu_we_exact_wheel")
+    line = (f"Gain captured (continuous / intermittent), the share of the way from IMU+WE down to continuous fusion of "
+            f"exact GPR distances ({_f(overall.get('imu_we'))} m to {_f(overall.get('oracle_gpr'))} m overall): "
+            + "; ".join(parts) + ".")
+    if wheel is not None:
+        line += (f" A wheel reading the true forward speed would give {_f(wheel)} m: below that no forward-speed "
+                 "sensor takes IMU+WE; the rest is heading and estimator error.")
+    return line
 
 
 def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
@@ -610,7 +655,7 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   "ATE per trajectory after SE(3) alignment to the total-station track (final trajectory: the batch "
                   "solve of every factor of the run), "
                   "weighted by trajectory length (paper eq. 7).",
-                  table_two_markdown(doc, "weighted_ate_m"),
+                  table_two_markdown(doc, "weighted_ate_m"), gain_line(doc),
                   "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
                   table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
         *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
@@ -651,7 +696,7 @@ def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None =
         *_section("**The gates against the test labels** (precision / recall; label: OdomNet's error below the "
                   "saliency label threshold)", classifier_markdown(doc)),
         *_section("**Table II: Weighted-ATE [m]** (final trajectory: the batch solve of every factor of the run)",
-                  table_two_markdown(doc)),
+                  table_two_markdown(doc), gain_line(doc)),
         *_section("**As published at each update** (what `/odometry` carries)",
                   table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
         *_section("**Does intermittent < continuous < IMU+WE hold?**", *ordering_paragraphs(doc)),

@@ -83,3 +83,53 @@ def test_an_oracle_run_needs_no_odometry_weights_and_fuses_the_scaled_labels(sho
     labelled = p.valid & np.isfinite(p.true_m)
     np.testing.assert_allclose(p.dist_m[labelled], 1.02 * np.abs(p.true_m[labelled]))
     assert result.modes["continuous"].run.counters["gpr_used"] > 50
+
+
+def test_the_ceilings_run_beside_the_modes_and_the_exact_wheel_needs_a_truth_sidecar(short_sequence, tmp_path):
+    import shutil
+
+    bare = ModelPaths(odom=tmp_path / "none.pt", saliency_dir=tmp_path)
+    cfg = PipelineConfig()
+    assert cfg.modes(("imu_we",)) == ("imu_we", "oracle_gpr", "imu_we_exact_wheel")
+    assert PipelineConfig(eval=EvalConfig(references=False)).modes(("imu_we",)) == ("imu_we",)
+    result = evaluate_prepared(prepare_sequence(short_sequence, cfg, bare), cfg, modes=cfg.modes(("imu_we",)))
+    assert set(result.modes) == {"imu_we", "oracle_gpr", "imu_we_exact_wheel"} and result.skipped == {}
+    assert result.modes["oracle_gpr"].run.counters["gpr_used"] > 50
+    assert result.modes["imu_we_exact_wheel"].run.counters.get("gpr_used", 0) == 0
+    real = tmp_path / short_sequence.name  # the same CSVs without the generator's truth: a "real" folder
+    shutil.copytree(short_sequence, real)
+    result = evaluate_prepared(prepare_sequence(real, cfg, bare), cfg, modes=cfg.modes(("imu_we",)))
+    assert set(result.modes) == {"imu_we", "oracle_gpr"}
+    assert "not a generated sequence" in result.skipped["imu_we_exact_wheel"]
+
+
+@pytest.fixture(scope="module")
+def wheel_5pct(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """60 s of gates_g whose wheel radius is 5 % off."""
+    from gpr_sim import SimConfig, simulate_to
+
+    cfg = SimConfig(site="gates_g", seed=7, duration_s=60.0, wheel_scale_error_min=0.05, wheel_scale_error_max=0.05)
+    return simulate_to(tmp_path_factory.mktemp("wheel5"), cfg)
+
+
+def test_with_a_5_percent_wheel_exact_gpr_captures_all_the_gain_and_imu_we_loses_by_over_20_percent(
+    wheel_5pct, tmp_path
+):
+    from gpr_eval.report import build_results
+
+    bare = ModelPaths(odom=tmp_path / "none.pt", saliency_dir=tmp_path)
+    cfg = PipelineConfig()
+    result = evaluate_prepared(prepare_sequence(wheel_5pct, cfg, bare), cfg, modes=cfg.modes(("imu_we",)))
+    doc = build_results([result], config={}, data={})
+    ate = doc["weighted_ate_m"]["overall"]
+    assert doc["gain_captured"]["overall"]["oracle_gpr"] == 1.0
+    assert ate["imu_we"] > 1.2 * ate["oracle_gpr"]
+
+
+def test_a_gpr_reader_10_percent_long_on_every_pair_leaves_the_run_within_2_percent_of_imu_we(wheel_5pct, tmp_path):
+    bare = ModelPaths(odom=tmp_path / "none.pt", saliency_dir=tmp_path)
+    # 10 % long, reporting a 5 cm sigma per pair as the shipped network's variance model does
+    cfg = PipelineConfig(eval=EvalConfig(gpr_source="oracle", oracle_bias=0.10, oracle_noise_m=0.05))
+    result = evaluate_prepared(prepare_sequence(wheel_5pct, cfg, bare), cfg, modes=("imu_we", "continuous"))
+    assert result.modes["continuous"].run.counters["gpr_used"] > 100
+    assert result.modes["continuous"].ate.ate_m <= 1.02 * result.modes["imu_we"].ate.ate_m

@@ -7,11 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from gpr_eval.config import MODES
+from gpr_eval.config import MODES, REFERENCE_MODES
 from gpr_eval.errors import ResultsError
 from gpr_eval.report import (
     PAPER_TABLE_TWO,
     build_results,
+    gain_captured,
+    gain_line,
     load_results,
     ordering,
     reading_slope,
@@ -56,6 +58,20 @@ def test_a_difference_below_the_tables_resolution_is_a_tie_not_an_ordering():
     assert got["y"]["holds"] is True
 
 
+def test_gain_captured_is_the_share_of_the_way_from_imu_we_down_to_exact_gpr():
+    weighted = {"a": {"imu_we": 0.5, "continuous": 0.45, "intermittent": 0.55, "oracle_gpr": 0.3},
+                "b": {"imu_we": 0.5, "continuous": 0.45, "intermittent": 0.4, "oracle_gpr": 0.5},
+                "overall": {"imu_we": 0.5, "continuous": None, "intermittent": 0.4, "oracle_gpr": 0.3,
+                            "imu_we_exact_wheel": 0.28}}
+    got = gain_captured(weighted)
+    assert got["a"] == {"continuous": pytest.approx(0.25), "intermittent": pytest.approx(-0.25), "oracle_gpr": 1.0}
+    assert got["b"] == {"continuous": None, "intermittent": None, "oracle_gpr": None}  # nothing to gain there
+    assert got["overall"]["continuous"] is None and got["overall"]["intermittent"] == pytest.approx(0.5)
+    line = gain_line({"gain_captured": got, "weighted_ate_m": weighted})
+    assert "a 25 % / -25 %" in line and "overall n/a / 50 %" in line and "0.280 m" in line
+    assert gain_line({"gain_captured": {}, "weighted_ate_m": {"overall": {"imu_we": 0.5}}}) == ""
+
+
 @pytest.fixture(scope="module")
 def doc(evaluated) -> dict:
     return build_results([evaluated], config={"gpr_eval": {"gate_variant": "hvs"}}, data={"source": "test"},
@@ -66,8 +82,9 @@ def doc(evaluated) -> dict:
 def test_results_hold_the_keys_the_issue_lists(doc: dict):
     seq = doc["sequences"][0]
     assert {"name", "site", "length_m", "ate_m", "ate_causal_m"} <= set(seq)
-    assert set(seq["ate_m"]) == set(seq["ate_causal_m"]) == set(MODES)
-    assert all(isinstance(v, float) for v in seq["ate_m"].values())
+    assert set(seq["ate_m"]) == set(seq["ate_causal_m"]) == set(MODES + REFERENCE_MODES)
+    assert all(isinstance(seq["ate_m"][m], float) for m in MODES)
+    assert all(seq["ate_m"][m] is None for m in REFERENCE_MODES)  # `evaluated` ran the three modes only
     for mode in MODES:
         assert set(seq["lateral_steps"][mode]) == {"final", "published"}
         assert set(seq["lateral_steps"][mode]["final"]) == {"max_lateral_step_m", "steps_over_10cm"}
@@ -76,7 +93,8 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
     site = seq["site"]
     for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct", "odometry_reading", "gpr_nees"):
         assert set(doc[key]) == {site, "overall"}
-    assert set(doc["weighted_ate_m"]["overall"]) == set(MODES)
+    assert set(doc["weighted_ate_m"]["overall"]) == set(MODES + REFERENCE_MODES)
+    assert doc["reference_modes"] == [] and doc["gain_captured"]["overall"]["continuous"] is None
     for row in doc["displacement_rmse_cm"].values():
         assert set(row) == {"odomnet", "odomnet_paper", "hvs", "hv", "hs", "vs", "model_based", "model_based_read",
                             "wheel_encoder"}

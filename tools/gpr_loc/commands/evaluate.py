@@ -62,6 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gpr-latency", type=float, default=d.gpr_latency_s, metavar="S",
                         help="modelled inference + transport latency of a GPR observation "
                         f"(default {d.gpr_latency_s:g} s)")
+    parser.add_argument("--no-references", action="store_true",
+                        help="do not run the ceilings: continuous fusion with exact GPR distances (oracle_gpr) and "
+                        "IMU+WE with the wheel reading the true speed (imu_we_exact_wheel; generated sequences only)")
     parser.add_argument("--no-model-based-reader", action="store_true",
                         help="do not run the model-based reader (its Table I rows; it costs ~25 ms per pair)")
     parser.add_argument("--final-trajectory", choices=("batch", "fixed_lag"), default=d.final_trajectory,
@@ -116,7 +119,8 @@ def main(args: argparse.Namespace) -> int:
     if args.online_rate <= 0:
         raise ConfigError(f"--online-rate {args.online_rate}: must be positive")
     ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency,
-                    model_based_reader=not args.no_model_based_reader, final_trajectory=args.final_trajectory)
+                    model_based_reader=not args.no_model_based_reader, final_trajectory=args.final_trajectory,
+                    references=not args.no_references)
     config = PipelineConfig.from_params_file(args.params, ev) if args.params else PipelineConfig(eval=ev)
     paths = ModelPaths(odom=args.odom_weights, saliency_dir=args.saliency_weights_dir)
     if args.sequences:
@@ -134,7 +138,7 @@ def main(args: argparse.Namespace) -> int:
     plot_dir = None if args.no_plots else args.out / "plots"
     modes = tuple(m for m in MODES if m in args.modes)
     t0 = time.perf_counter()
-    results = evaluate_folders(folders, config, paths, modes=modes, jobs=args.jobs, plot_dir=plot_dir,
+    results = evaluate_folders(folders, config, paths, modes=config.modes(modes), jobs=args.jobs, plot_dir=plot_dir,
                                progress=not args.no_progress)
     wall_s = time.perf_counter() - t0
     data_s, cpu_s, stages = run_seconds(results)

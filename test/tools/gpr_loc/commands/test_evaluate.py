@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from gpr_eval.config import REFERENCE_MODES
 from gpr_loc.commands import evaluate
 
 pytestmark = pytest.mark.slow
@@ -67,7 +68,12 @@ def test_evaluate_writes_results_report_and_plots_for_one_sequence(inputs, tmp_p
     assert set(doc["plots"]) == {f"plots/{n}" for n in names}
     tum = out / "trajectories" / folder.name
     assert {p.name for p in tum.glob("*.tum")} == {"ground_truth.tum"} | {
-        f"{m}_{kind}.tum" for m in evaluate.MODES for kind in ("final", "published")}
+        f"{m}_{kind}.tum" for m in evaluate.MODES + REFERENCE_MODES for kind in ("final", "published")}
+    # the ceilings run by default, and Table II shows them with the share of their gain each mode captured
+    assert doc["reference_modes"] == list(REFERENCE_MODES)
+    assert all(isinstance(doc["weighted_ate_m"]["overall"][m], float) for m in REFERENCE_MODES)
+    assert "| Ceiling: continuous fusion of exact GPR distances |" in captured.out
+    assert set(doc["gain_captured"]["overall"]) == {"continuous", "intermittent", "oracle_gpr"}
     # the TUM files recompute Table II's ATE: evo on the same matched stamps gives the same number
     from evo.core import metrics, sync
     from evo.tools import file_interface
@@ -91,6 +97,17 @@ def test_evaluate_without_weights_runs_imu_we_and_says_what_it_skipped(inputs, t
     assert isinstance(seq["ate_m"]["imu_we"], float)
     assert seq["ate_m"]["continuous"] is None and seq["ate_m"]["intermittent"] is None
     assert seq["skipped_modes"] == {"continuous": "no GPR-OdomNet weights"}
+    assert isinstance(seq["ate_m"]["oracle_gpr"], float)  # the ceiling needs labels, not weights
+
+
+def test_no_references_runs_the_asked_modes_only(inputs, tmp_path: Path):
+    folder, _, _ = inputs
+    out = tmp_path / "plain"
+    assert run([str(folder), "--out", str(out), "--odom-weights", str(tmp_path / "missing.pt"),
+                "--saliency-weights-dir", str(tmp_path), "--no-plots", "--no-progress", "--modes", "imu_we",
+                "--no-references"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["reference_modes"] == [] and doc["sequences"][0]["ate_m"]["oracle_gpr"] is None
 
 
 def test_evaluate_rewrites_only_the_readme_results_block_and_copies_a_trajectory_plot(inputs, tmp_path: Path):
