@@ -9,6 +9,9 @@
   the batch solve's iterations, error at the online estimate and at the solution, failure;
 - ``weighted_ate_m`` / ``weighted_ate_causal_m``: per site and ``overall``, mode -> m (eq. 7), the
   reference modes (``reference_modes``: ``oracle_gpr``, ``imu_we_exact_wheel``) beside the three;
+- ``weighted_ate_interval_m``: per site and ``overall``, mode -> [low, high], a 90 % bootstrap interval over
+  the sequences (drawn within each site); ``weighted_ate_difference_interval_m``: the same for the differences
+  ``continuous-imu_we``, ``intermittent-imu_we``, ``intermittent-continuous``;
 - ``gain_captured``: per site and ``overall``, per GPR mode (and ``oracle_gpr``, 1 by construction),
   (IMU+WE - mode) / (IMU+WE - oracle_gpr): the share of what exact GPR distances would gain;
 - ``displacement_rmse_cm``: per site and ``overall``, for ``odomnet`` (all pairs), the gates
@@ -334,6 +337,50 @@ ORDER_MARGIN_M = 0.001
 resolution: smaller differences are ties, not an ordering."""
 
 
+BOOTSTRAP_SAMPLES = 2000
+INTERVAL = 0.90
+"""Intervals over sequences: a seeded bootstrap (sequences drawn with replacement, within each site), 90 %."""
+DIFFERENCES = (("continuous", "imu_we"), ("intermittent", "imu_we"), ("intermittent", "continuous"))
+
+
+def _bootstrap(entries: Sequence[Mapping[str, Any]], key: str, modes: Sequence[str]) -> dict[str, np.ndarray]:
+    """Per group, the Weighted-ATE of every mode on each bootstrap resample of the group's sequences
+    (BOOTSTRAP_SAMPLES, len(modes)) (NaN where a mode's ATE is missing); ``overall`` resamples within each site,
+    so every resample keeps the split's mix of sites."""
+    rng = np.random.default_rng(0)
+    sites = _groups([e["site"] for e in entries])
+    ate = np.array([[np.nan if e[key].get(m) is None else e[key][m] for m in modes] for e in entries], float)
+    length = np.array([e["length_m"] or 0.0 for e in entries], float)
+    draws = {}
+    for site in sites:
+        idx = np.flatnonzero([e["site"] == site for e in entries])
+        draws[site] = idx[rng.integers(0, idx.size, (BOOTSTRAP_SAMPLES, idx.size))]  # (S, n_site)
+    out = {}
+    for group in [*sites, OVERALL]:
+        pick = np.concatenate([draws[s] for s in sites], axis=1) if group == OVERALL else draws[group]
+        w = length[pick][:, :, None]  # (S, n, 1)
+        out[group] = np.sum(w * ate[pick], axis=1) / np.sum(w, axis=1)
+    return out
+
+
+def intervals(entries: Sequence[Mapping[str, Any]], key: str = "ate_m") -> tuple[dict, dict]:
+    """90 % bootstrap intervals over sequences: per group and mode, [low, high] of the Weighted-ATE; and per group,
+    of the difference between two modes (``"a-b"``: a minus b, resampled together). Null where a mode is missing."""
+    if not entries:
+        return {}, {}
+    lo_q, hi_q = 100 * (1 - INTERVAL) / 2, 100 * (1 + INTERVAL) / 2
+    boot = _bootstrap(entries, key, ALL_MODES)
+
+    def band(x: np.ndarray) -> list[float | None] | None:
+        return None if not np.isfinite(x).all() else [_num(float(np.percentile(x, lo_q))),
+                                                       _num(float(np.percentile(x, hi_q)))]
+
+    col = {m: i for i, m in enumerate(ALL_MODES)}
+    ate = {g: {m: band(b[:, col[m]]) for m in ALL_MODES} for g, b in boot.items()}
+    diff = {g: {f"{a}-{c}": band(b[:, col[a]] - b[:, col[c]]) for a, c in DIFFERENCES} for g, b in boot.items()}
+    return ate, diff
+
+
 def gain_captured(weighted: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, float | None]]:
     """Per group and GPR mode, the share of the reachable gain it captured: (IMU+WE - mode) / (IMU+WE -
     oracle_gpr); None where a number is missing or the ceiling is not below IMU+WE."""
@@ -370,6 +417,7 @@ def build_results(
     """The results.json document of an evaluation."""
     entries = [sequence_entry(r) for r in results]
     weighted = weighted_table(entries, "ate_m")
+    interval, difference = intervals(entries, "ate_m")
     gate = str(config.get("gpr_eval", {}).get("gate_variant", "hvs"))
     models = {k: v for r in results for k, v in r.models.items()}
     thresholds = {k: _num(v) for r in results for k, v in r.thresholds.items()}
@@ -382,6 +430,8 @@ def build_results(
         "reference_modes": [m for m in REFERENCE_MODES if any(m in r.modes for r in results)],
         "sequences": entries,
         "weighted_ate_m": weighted,
+        "weighted_ate_interval_m": interval,
+        "weighted_ate_difference_interval_m": difference,
         "gain_captured": gain_captured(weighted),
         "weighted_ate_causal_m": weighted_table(entries, "ate_causal_m"),
         "ordering": ordering(weighted),
@@ -447,21 +497,37 @@ def table_one_markdown(doc: Mapping[str, Any]) -> str:
 def table_two_markdown(doc: Mapping[str, Any], key: str = "weighted_ate_m") -> str:
     """Table II: Weighted-ATE [m], ours beside the paper's (the paper's other methods: theirs only)."""
     table = doc.get(key, {})
+    bands = doc.get("weighted_ate_interval_m", {}) if key == "weighted_ate_m" else {}
     groups = [g for g in table if g != OVERALL] + [OVERALL]
     head = "| Model | " + " | ".join(f"{g} ours | {g} paper" for g in groups) + " |"
     lines = [head, "|---|" + "---:|---:|" * len(groups)]
+
+    def ours(g: str, name: str) -> str:
+        band = bands.get(g, {}).get(name)
+        return _f(table.get(g, {}).get(name)) + (f" [{_f(band[0])}, {_f(band[1])}]" if band else "")
+
     for name, row in PAPER_TABLE_TWO.items():
         label = TABLE_TWO_NAMES.get(name, name)
-        cells = []
-        for g in groups:
-            ours = _f(table.get(g, {}).get(name)) if name in MODES else "—"
-            cells.append(f"{ours} | {_f(row.get(g))}")
+        cells = [f"{ours(g, name) if name in MODES else '—'} | {_f(row.get(g))}" for g in groups]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     for name in REFERENCE_MODES:
         if any(table.get(g, {}).get(name) is not None for g in groups):
-            lines.append(f"| {TABLE_TWO_NAMES[name]} | " + " | ".join(f"{_f(table.get(g, {}).get(name))} | —"
-                                                                        for g in groups) + " |")
+            lines.append(f"| {TABLE_TWO_NAMES[name]} | " + " | ".join(f"{ours(g, name)} | —" for g in groups) + " |")
     return "\n".join(lines)
+
+
+def difference_sentence(doc: Mapping[str, Any], group: str) -> str:
+    """The 90 % bootstrap intervals of the differences between the modes of one group, and whether each excludes 0."""
+    diff = doc.get("weighted_ate_difference_interval_m", {}).get(group, {})
+    names = {"imu_we": "IMU+WE", "continuous": "continuous", "intermittent": "intermittent"}
+    parts = []
+    for a, b in DIFFERENCES:
+        band = diff.get(f"{a}-{b}")
+        if band is None or None in band:
+            continue
+        verdict = "excludes 0" if band[0] > 0 or band[1] < 0 else "includes 0"
+        parts.append(f"{names[a]} − {names[b]} [{band[0]:+.3f}, {band[1]:+.3f}] m ({verdict})")
+    return ("90 % bootstrap intervals over the sequences: " + "; ".join(parts) + ".") if parts else ""
 
 
 def gain_line(doc: Mapping[str, Any]) -> str:
@@ -494,11 +560,13 @@ def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
         w = weighted.get(group, {})
         figures = (f"IMU+WE {_f(w.get('imu_we'))} m, continuous {_f(w.get('continuous'))} m, "
                    f"intermittent {_f(w.get('intermittent'))} m")
+        spread = difference_sentence(doc, group)
+        spread = f" {spread}" if spread else ""
         if o["holds"] is None:
             out.append(f"**{group}**: not decided ({figures}): a mode is missing.")
             continue
         if o["holds"]:
-            out.append(f"**{group}**: the ordering holds ({figures}).")
+            out.append(f"**{group}**: the ordering holds ({figures}).{spread}")
             continue
         d, b = disp.get(group, {}), bias.get(group, {})
         all_c, kept_c, wheel_c = (d.get(k, {}).get("rmse_cm") for k in ("odomnet", gate, "wheel_encoder"))
@@ -524,7 +592,8 @@ def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
         if not o["continuous_below_imu_we"] and not (gb_all is not None and wb is not None and gb_all >= wb):
             why.append("GPR's per-pair errors at the variance it reports outweigh its smaller bias (a hypothesis: "
                        "check the variance model and gpr_sigma_scale)")
-        out.append(f"**{group}**: the ordering fails ({figures}). {facts} Possible reasons: " + "; ".join(why) + ".")
+        out.append(f"**{group}**: the ordering fails ({figures}).{spread} {facts} Possible reasons: " + "; ".join(why)
+                   + ".")
     return out
 
 

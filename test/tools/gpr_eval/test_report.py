@@ -12,8 +12,10 @@ from gpr_eval.errors import ResultsError
 from gpr_eval.report import (
     PAPER_TABLE_TWO,
     build_results,
+    difference_sentence,
     gain_captured,
     gain_line,
+    intervals,
     load_results,
     ordering,
     reading_slope,
@@ -200,3 +202,23 @@ def test_the_markdown_of_an_imu_only_run_marks_missing_numbers():
     text = render_markdown(doc)
     assert "| IMU & Wheel Encoder | 0.800 | 0.743 |" in text
     assert "not decided" in text
+
+
+def test_bootstrap_intervals_hold_the_weighted_ate_and_a_difference_that_never_changes_sign_excludes_0():
+    entries = [entry(f"s{i}", site, 100.0 + 10 * i, {"imu_we": 0.5 + 0.05 * i, "continuous": 0.4 + 0.05 * i,
+                                                     "intermittent": 0.4 + 0.05 * i + (0.02 if i % 2 else -0.02)})
+               for i, site in enumerate(["gates_g", "gates_g", "gates_g", "nsh_b", "nsh_b", "nsh_b"])]
+    ate, diff = intervals(entries)
+    table = weighted_table(entries)
+    for group in ("gates_g", "nsh_b", "overall"):
+        for mode in MODES:
+            lo, hi = ate[group][mode]
+            assert lo <= table[group][mode] <= hi
+        assert diff[group]["continuous-imu_we"] == [pytest.approx(-0.1), pytest.approx(-0.1)]  # every draw: -0.1
+        lo, hi = diff[group]["intermittent-continuous"]
+        assert lo < 0 < hi
+    assert ate["overall"]["oracle_gpr"] is None and intervals(entries) == (ate, diff)  # seeded: the same again
+    doc = {"weighted_ate_difference_interval_m": diff}
+    assert "continuous − IMU+WE [-0.100, -0.100] m (excludes 0)" in difference_sentence(doc, "overall")
+    assert "intermittent − continuous" in difference_sentence(doc, "overall")
+    assert "(includes 0)" in difference_sentence(doc, "overall")

@@ -168,7 +168,9 @@ def main(args: argparse.Namespace) -> int:
         report.write_results(doc, args.out)
     if args.readme is not None:
         print(f"updated the results in {write_readme(args.readme, doc, args.out, command=args.readme_command)}")
-    print("\nTable II: Weighted-ATE [m] (ours: synthetic test data; paper: real CMU-GPR)\n")
+    ours = ("synthetic " + ("validation" if args.split == "val" else "test") + " split") if not args.sequences else (
+        "the given sequences")
+    print(f"\nTable II: Weighted-ATE [m] (ours: {ours}; paper: real CMU-GPR)\n")
     print(report.table_two_markdown(doc))
     print()
     for paragraph in report.ordering_paragraphs(doc):
