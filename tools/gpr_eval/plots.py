@@ -171,3 +171,20 @@ def plot_reading(results: Sequence, out_dir: Path, *, gate_variant: str = "hvs")
         fig.suptitle(f"{site}: does the odometry read the speed?", fontsize=10)
         out.append(_save(fig, Path(out_dir) / f"reading_{site}.png"))
     return out
+
+
+def plot_sweep(sweep: Sequence[Mapping], out_dir: Path) -> Path:
+    """The wheel sweep: overall Weighted-ATE of each mode (and the exact-GPR ceiling) against the wheel's error."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.0), layout="constrained")
+    x = np.arange(len(sweep))
+    for mode in ("imu_we", "continuous", "intermittent", "oracle_gpr"):
+        y = [row["weighted_ate_m"]["overall"].get(mode) for row in sweep]
+        ax.plot(x, [np.nan if v is None else v for v in y], "o-" if mode != "oracle_gpr" else "s--",
+                color=COLORS.get(mode, "0.4"), label=LABELS.get(mode, "exact GPR distances (ceiling)"))
+    ax.set_xticks(x, [f"{100 * r['radius_error']:.1f} %\n{r['slips_per_min']:g}/min" for r in sweep])
+    ax.set_xlabel("wheel radius error / slip episodes per minute")
+    ax.set_ylabel("Weighted-ATE overall [m]")
+    ax.set_title("When GPR pays off: the modes as the wheel gets worse", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, Path(out_dir) / "sweep_wheel.png")

@@ -30,6 +30,8 @@
   intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
 - ``ordering``: per site and overall, whether intermittent < continuous < IMU+WE holds (each step by at
   least `ORDER_MARGIN_M`);
+- ``sweep`` (with ``gpr-loc evaluate --sweep wheel``): per wheel setting ``radius_error``, ``slips_per_min`` and
+  ``weighted_ate_m`` (per site and overall, mode -> m; `gpr_eval.sweep`);
 - ``timing`` (wall times, real-time factor: the only part that changes between identical runs)
   and, after an online check, ``online``.
 
@@ -692,6 +694,47 @@ def timing_line(doc: Mapping[str, Any]) -> str:
                if timing.get("real_time_factor_per_core") else ")."))
 
 
+def sweep_crossing(sweep: Sequence[Mapping[str, Any]], mode: str = "intermittent") -> dict[str, Any] | None:
+    """The first wheel setting of the sweep where ``mode`` beats IMU+WE overall by at least `ORDER_MARGIN_M`
+    (``radius_error``, ``slips_per_min``), and its margin at the worst setting (``worst_ratio``: mode / IMU+WE);
+    None without a sweep."""
+    if not sweep:
+        return None
+    first = None
+    for row in sweep:
+        w = row["weighted_ate_m"][OVERALL]
+        if first is None and None not in (w[mode], w["imu_we"]) and w[mode] <= w["imu_we"] - ORDER_MARGIN_M:
+            first = row
+    worst = sweep[-1]["weighted_ate_m"][OVERALL]
+    ratio = None if None in (worst[mode], worst["imu_we"]) else _num(worst[mode] / worst["imu_we"], 4)
+    return {"radius_error": None if first is None else first["radius_error"],
+            "slips_per_min": None if first is None else first["slips_per_min"], "worst_ratio": ratio}
+
+
+def sweep_markdown(doc: Mapping[str, Any]) -> str:
+    """The wheel sweep: overall Weighted-ATE per setting and mode, and where intermittent fusion starts to pay."""
+    sweep = doc.get("sweep") or []
+    if not sweep:
+        return ""
+    modes = [m for m in ("imu_we", "continuous", "intermittent", "oracle_gpr")
+             if m in sweep[0]["weighted_ate_m"][OVERALL]]
+    names = {**TABLE_TWO_NAMES, "oracle_gpr": "exact GPR (ceiling)"}
+    lines = ["| wheel radius error | slips per minute | " + " | ".join(names[m] for m in modes) + " |",
+             "|---:|---:|" + "---:|" * len(modes)]
+    for row in sweep:
+        w = row["weighted_ate_m"][OVERALL]
+        lines.append(f"| {100 * row['radius_error']:.1f} % | {row['slips_per_min']:g} | "
+                     + " | ".join(_f(w.get(m)) for m in modes) + " |")
+    cross = sweep_crossing(sweep)
+    if cross is not None:
+        where = ("never, over the settings swept" if cross["radius_error"] is None else
+                 f"from a {100 * cross['radius_error']:.1f} % radius error and {cross['slips_per_min']:g} slips per "
+                 "minute on")
+        lines += ["", f"Intermittent fusion beats IMU+WE overall {where}; at the worst wheel it is "
+                      f"{_f(cross['worst_ratio'], 2)} x IMU+WE."]
+    return "\n".join(lines)
+
+
 def _data_note(doc: Mapping[str, Any]) -> str:
     data = doc.get("data", {})
     return (f"Data: {len(doc.get('sequences', []))} sequences ({data.get('source', 'folders')}). "
@@ -728,6 +771,8 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
                   table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
         *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
+        *(_section("## When GPR pays off: the wheel sweep (overall Weighted-ATE [m])", sweep_markdown(doc))
+          if doc.get("sweep") else []),
         *_section("## Odometry scale bias [%] (mean |per-sequence bias|)", bias_markdown(doc)),
         *_section("## Does the odometry read the speed?",
                   f"Least-squares slope of |estimate| on |truth| over the moving pairs (truth >= {MOVING_M * 100:.0f} "

@@ -20,6 +20,7 @@ from bag_convert.tables import CmuGprSequence, GprTable
 from gpr_sim.config import SimConfig
 from gpr_sim.radar import TracePath, synthesize, time_zero_ns
 from gpr_sim.sensors import (
+    WheelSim,
     rel_seconds,
     sample_stamps_ns,
     simulate_imu,
@@ -69,6 +70,20 @@ def trajectory_for(cfg: SimConfig) -> Trajectory:
     return make_trajectory(_streams(cfg)[1], cfg)
 
 
+def wheel_for(cfg: SimConfig) -> WheelSim:
+    """The wheel encoder `simulate` gives this config (cheap: no radar). The wheel has its own random stream, so
+    two configs that differ only in the wheel's settings give the same data from every other sensor."""
+    rng = _streams(cfg)
+    start_ns = start_time_ns(cfg, rng[0])
+    return _wheel(make_trajectory(rng[1], cfg), start_ns, rng[5], cfg)
+
+
+def _wheel(traj: Trajectory, start_ns: int, rng: np.random.Generator, cfg: SimConfig) -> WheelSim:
+    wheel_ns = sample_stamps_ns(rng, start_ns=start_ns, duration_s=cfg.duration_s, rate_hz=cfg.wheel_rate_hz,
+                                jitter_s=2e-4)
+    return simulate_wheel(traj, wheel_ns, start_ns, rng, cfg)
+
+
 def simulate(cfg: SimConfig, *, progress: bool = False) -> Simulation:
     """Simulate one sequence; ``progress`` shows a bar over the stages on stderr."""
     model = site_model(cfg.site)
@@ -105,10 +120,7 @@ def simulate(cfg: SimConfig, *, progress: bool = False) -> Simulation:
     )
     imu = simulate_imu(traj, imu_ns, start_ns, rng[4], cfg)
     stages.update()
-    wheel_ns = sample_stamps_ns(
-        rng[5], start_ns=start_ns, duration_s=cfg.duration_s, rate_hz=cfg.wheel_rate_hz, jitter_s=2e-4
-    )
-    wheel = simulate_wheel(traj, wheel_ns, start_ns, rng[5], cfg)
+    wheel = _wheel(traj, start_ns, rng[5], cfg)
     stages.update()
     ts_ns = sample_stamps_ns(
         rng[6], start_ns=start_ns, duration_s=cfg.duration_s, rate_hz=cfg.ts_rate_hz, jitter_s=5e-3

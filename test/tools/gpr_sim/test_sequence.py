@@ -99,3 +99,21 @@ def test_the_simulation_keeps_the_site_material_and_the_seed_layout() -> None:
     b = simulate(SimConfig(site="nsh_h", seed=2, duration_s=5.0))
     assert a.truth.wave_speed_mean_mpns == b.truth.wave_speed_mean_mpns
     assert a.subsurface.tile(0, 0).points.depth_m.size != b.subsurface.tile(0, 0).points.depth_m.size
+
+
+def test_the_wheel_alone_is_generated_again_and_its_settings_leave_every_other_sensor_alone():
+    from gpr_sim import SimConfig
+    from gpr_sim.sequence import simulate, wheel_for
+
+    cfg = SimConfig(site="nsh_h", seed=11, duration_s=20.0)
+    sim = simulate(cfg)
+    wheel = wheel_for(cfg).table
+    np.testing.assert_array_equal(wheel.t_ns, sim.sequence.wheel.t_ns)
+    np.testing.assert_array_equal(wheel.dist_m, sim.sequence.wheel.dist_m)
+    worse = cfg.replace(wheel_scale_error_min=0.06, wheel_scale_error_max=0.06, wheel_slips_per_min=4.0)
+    other = simulate(worse)
+    np.testing.assert_array_equal(other.sequence.gpr.counts, sim.sequence.gpr.counts)
+    np.testing.assert_array_equal(other.sequence.imu.accel_mps2, sim.sequence.imu.accel_mps2)
+    np.testing.assert_array_equal(other.sequence.wheel.t_ns, sim.sequence.wheel.t_ns)
+    assert not np.array_equal(other.sequence.wheel.dist_m, sim.sequence.wheel.dist_m)
+    assert abs(other.truth.wheel_scale_error) == pytest.approx(0.06)

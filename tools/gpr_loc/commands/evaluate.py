@@ -62,6 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gpr-latency", type=float, default=d.gpr_latency_s, metavar="S",
                         help="modelled inference + transport latency of a GPR observation "
                         f"(default {d.gpr_latency_s:g} s)")
+    parser.add_argument("--sweep", choices=("wheel",), default=None,
+                        help="also run the sweep 'when GPR pays off': the modes' Weighted-ATE as the wheel's error "
+                        "grows (radius error 0 to 6 %%, slip episodes 0 to 4 per minute; the benchmark split only; "
+                        "about 4 fusion runs per sequence and setting)")
     parser.add_argument("--no-references", action="store_true",
                         help="do not run the ceilings: continuous fusion with exact GPR distances (oracle_gpr) and "
                         "IMU+WE with the wheel reading the true speed (imu_we_exact_wheel; generated sequences only)")
@@ -104,6 +108,19 @@ def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
     return folders
 
 
+def _sweep(args: argparse.Namespace, folders: list[Path], config, paths) -> list[dict]:  # noqa: ANN001
+    """The wheel sweep over the benchmark split's sequences (`gpr_eval.sweep`)."""
+    from gpr_eval.batch import run_jobs
+    from gpr_eval.sweep import sweep_job, sweep_table
+    from gpr_sim.benchmark import load_benchmark
+
+    cfgs = [entry.config() for entry in load_benchmark(args.benchmark).select(split=args.split)]
+    rows = run_jobs(sweep_job, [(f, c, config, paths) for f, c in zip(folders, cfgs, strict=True)],
+                    names=[f.name for f in folders], jobs=args.jobs, progress=not args.no_progress,
+                    desc="wheel sweep")
+    return sweep_table(rows)
+
+
 def main(args: argparse.Namespace) -> int:
     from gpr_common.errors import ConfigError
     from gpr_eval import report
@@ -116,6 +133,8 @@ def main(args: argparse.Namespace) -> int:
 
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs}: must be at least 1")
+    if args.sweep and args.sequences:
+        raise ConfigError("--sweep: runs on a benchmark split (it regenerates each sequence's wheel), not on folders")
     if args.online_rate <= 0:
         raise ConfigError(f"--online-rate {args.online_rate}: must be positive")
     ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency,
@@ -152,10 +171,16 @@ def main(args: argparse.Namespace) -> int:
                "gpr_odom": config.odom.to_mapping(), "gpr_saliency": config.saliency.to_mapping(),
                "gpr_preproc_overrides": dict(config.preproc_overrides)}
     doc = report.build_results(results, config=cfg_doc, data=data, timing=timing)
+    if args.sweep:
+        doc["sweep"] = _sweep(args, folders, config, paths)
     if plot_dir is not None:
         from gpr_eval.plots import plot_reading, plot_weighted_ate
 
         plot_weighted_ate(doc["weighted_ate_m"], plot_dir)
+        if doc.get("sweep"):
+            from gpr_eval.plots import plot_sweep
+
+            plot_sweep(doc["sweep"], plot_dir)
         plot_reading(results, plot_dir, gate_variant=config.eval.gate_variant)
         doc["plots"] = sorted(str(p.relative_to(args.out)) for p in plot_dir.glob("*.png"))
     for r in results:
