@@ -727,11 +727,18 @@ def sweep_markdown(doc: Mapping[str, Any]) -> str:
                      + " | ".join(_f(w.get(m)) for m in modes) + " |")
     cross = sweep_crossing(sweep)
     if cross is not None:
-        where = ("never, over the settings swept" if cross["radius_error"] is None else
-                 f"from a {100 * cross['radius_error']:.1f} % radius error and {cross['slips_per_min']:g} slips per "
-                 "minute on")
-        lines += ["", f"Intermittent fusion beats IMU+WE overall {where}; at the worst wheel it is "
-                      f"{_f(cross['worst_ratio'], 2)} x IMU+WE."]
+        at = next((r for r in sweep if r["radius_error"] == cross["radius_error"]
+                   and r["slips_per_min"] == cross["slips_per_min"]), None)
+        if at is None:
+            where = "never, over the settings swept"
+        else:
+            w = at["weighted_ate_m"][OVERALL]
+            where = (f"from a {100 * cross['radius_error']:.1f} % radius error and {cross['slips_per_min']:g} slips "
+                     f"per minute on ({_f(w['intermittent'])} against {_f(w['imu_we'])} m there)")
+        worst = sweep[-1]["weighted_ate_m"][OVERALL]
+        lines += ["", f"Intermittent fusion beats IMU+WE overall (by at least {1000 * ORDER_MARGIN_M:g} mm) {where}; "
+                      f"at the worst wheel it is {_f(cross['worst_ratio'], 3)} x IMU+WE ({_f(worst['intermittent'])} "
+                      f"against {_f(worst['imu_we'])} m; exact GPR {_f(worst.get('oracle_gpr'))} m)."]
     return "\n".join(lines)
 
 

@@ -42,4 +42,5 @@ def test_the_sweep_table_weighs_the_sequences_and_the_crossing_is_the_first_sett
     assert cross["radius_error"] == 0.02 and cross["slips_per_min"] == 1.0
     assert cross["worst_ratio"] == pytest.approx((100 * 0.40 + 300 * 0.45) / (100 * 0.6 + 300 * 0.7), abs=1e-4)
     text = sweep_markdown({"sweep": table})
-    assert "| 2.0 % | 1 |" in text and "from a 2.0 % radius error and 1 slips per minute on" in text
+    assert "| 2.0 % | 1 |" in text
+    assert "from a 2.0 % radius error and 1 slips per minute on (0.432 against 0.475 m there)" in text
