@@ -16,7 +16,10 @@ from gpr_common.errors import ConfigError
 from gpr_loc.graph import BY_NAME, GRAPH, NodeSpec
 
 #: Parameters rclpy itself understands; allowed in every node's section.
-ROS_PARAMETERS = ("use_sim_time", "diagnostics_period_s", "max_stamp_future_s")
+ROS_PARAMETERS = ("use_sim_time", "diagnostics_period_s", "max_stamp_future_s", "diagnostics_window_s",
+                  "input_timeout_s")
+RATE_SUFFIX = "_expected_rate_hz"
+"""A node's expected input rates (`gpr_common.ros.node.GprNode.watch`) end so; the node checks their names."""
 
 _HEADER = """\
 # gpr-loc parameters: one section per node, ROS 2 --params-file format.
@@ -66,6 +69,6 @@ def load_params_file(path: Path) -> dict[str, Config]:
         values = (section or {}).get("ros__parameters", {}) if isinstance(section, dict) else None
         if not isinstance(values, dict):
             raise ConfigError(f"{path}: section '{node}' must hold a 'ros__parameters' mapping")
-        values = {k: v for k, v in values.items() if k not in ROS_PARAMETERS}
+        values = {k: v for k, v in values.items() if k not in ROS_PARAMETERS and not k.endswith(RATE_SUFFIX)}
         configs[node] = BY_NAME[node].config_class().from_mapping(values, source=f"{path} [{node}]")
     return configs

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import heapq
 
+import numpy as np
 from geometry_msgs.msg import TransformStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -74,6 +75,8 @@ INPUT_QOS = QoSProfile(depth=6000, history=SENSOR_QOS.history, reliability=SENSO
 
 
 class FusionNode(GprNode[FusionConfig]):
+    watched_rates = ("imu_expected_rate_hz", "wheel_expected_rate_hz", "gpr_expected_rate_hz")
+
     def __init__(self) -> None:
         super().__init__("gpr_fusion", FusionConfig)
         self.core = FusionEstimator(self.config)
@@ -90,6 +93,10 @@ class FusionNode(GprNode[FusionConfig]):
                                                   callback_group=polled)
         self.create_timer(INPUT_POLL_S, self.take_sensors, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.subscribe(TwistWithCovarianceStamped, GPR_TOPIC, self.on_gpr, LINK_QOS)
+        self.watch(IMU_TOPIC, "imu_expected_rate_hz", 200.0)
+        self.watch(WHEEL_TOPIC, "wheel_expected_rate_hz", 50.0)
+        self.watch(GPR_TOPIC, "gpr_expected_rate_hz", 0.0)  # intermittent: only the salient pairs' speeds come
+        self.last_position_sigma_m: np.ndarray | None = None
         self.create_timer(TIMER_CHECK_S, self.on_timer)
 
     # ------------------------------------------------------------------ inputs
@@ -193,6 +200,7 @@ class FusionNode(GprNode[FusionConfig]):
             self.counters.drop(ODOM_TOPIC, "stamp not increasing")
             return
         self.last_published_ns = estimate.t_ns
+        self.last_position_sigma_m = np.sqrt(np.maximum(np.diag(estimate.pose_cov_ros)[:3], 0.0))
         self.odom_pub.publish(self.odometry(estimate))
         self.counters.publish(ODOM_TOPIC)
         if self.tf_pub is not None:
@@ -207,11 +215,17 @@ class FusionNode(GprNode[FusionConfig]):
             self.set_diagnostic("keyframes in window", stats.window_keyframes)
         for name, value in sorted(self.core.counters.items()):
             self.set_diagnostic(name, value)
+        if self.last_position_sigma_m is not None:
+            self.set_diagnostic("position sigma x y z [m]", " ".join(f"{s:.3f}" for s in self.last_position_sigma_m))
         resets = self.core.resets
         self.set_diagnostic("resets", len(resets))
         if resets:
             self.set_diagnostic("last reset", resets[-1].reason)
         super().publish_diagnostics()
+
+    def health_events(self) -> int:
+        """Graph resets: /diagnostics is ERROR for a window after each."""
+        return len(self.core.resets)
 
     def destroy_node(self) -> None:
         """Log the final counters (what came in, was dropped and went out) before going."""

@@ -72,6 +72,8 @@ class _Pair:
 
 
 class OdomNode(GprNode[OdomConfig]):
+    watched_rates = ("pair_expected_rate_hz", "decision_expected_rate_hz")
+
     def __init__(self) -> None:
         super().__init__("gpr_odom", OdomConfig)
         cfg = self.config
@@ -89,6 +91,8 @@ class OdomNode(GprNode[OdomConfig]):
         self.pub = self.create_publisher(TwistWithCovarianceStamped, VELOCITY_TOPIC, LINK_QOS)
         self.subscribe(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
         self.subscribe(SaliencyDecision, DECISION_TOPIC, self.on_decision, LINK_QOS)
+        self.watch(PAIR_TOPIC, "pair_expected_rate_hz", 0.0)  # pairs pause a window's worth at every trace gap
+        self.watch(DECISION_TOPIC, "decision_expected_rate_hz", 0.0)
         self.wheel_sub = None
         if self.direction is not None:
             self.wheel_sub = self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, SENSOR_QOS, raw=True,

@@ -30,12 +30,15 @@ CLOCK_JUMP_NS = 1_000_000_000  # a stamp this far behind the last one restarts t
 
 
 class PreprocNode(GprNode[PreprocConfig]):
+    watched_rates = ("trace_expected_rate_hz",)
+
     def __init__(self) -> None:
         super().__init__("gpr_preproc", PreprocConfig)
         self.core = StreamingPreprocessor(self.config)
         self.frame_id = "gpr_link"
         self.pub = self.create_publisher(BScanPair, PAIR_TOPIC, LINK_QOS)
         self.subscribe(GprTrace, TRACE_TOPIC, self.on_trace, SENSOR_QOS)
+        self.watch(TRACE_TOPIC, "trace_expected_rate_hz", 20.0)
         self.set_diagnostic("look-ahead latency [s]", f"{self.core.lookahead_s():.3f}")
         self.last_receive_ns: int | None = None
         self.counts_to_mv = self.config.full_scale_mv / filters.COUNTS_FULL_SCALE

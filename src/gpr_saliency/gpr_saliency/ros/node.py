@@ -33,6 +33,8 @@ JUMP_BACK_NS = 1_000_000_000  # a pair stamp this far behind the last one is a r
 
 
 class SaliencyNode(GprNode[SaliencyConfig]):
+    watched_rates = ("pair_expected_rate_hz",)
+
     def __init__(self) -> None:
         super().__init__("gpr_saliency", SaliencyConfig)
         cfg = self.config
@@ -45,6 +47,7 @@ class SaliencyNode(GprNode[SaliencyConfig]):
         self.infer_s_total = 0.0
         self.pub = self.create_publisher(SaliencyDecision, DECISION_TOPIC, LINK_QOS)
         self.subscribe(BScanPair, PAIR_TOPIC, self.on_pair, LINK_QOS)
+        self.watch(PAIR_TOPIC, "pair_expected_rate_hz", 0.0)  # pairs pause a window's worth at every trace gap
         self.set_diagnostic("model", self.gate.model_id)
         self.set_diagnostic("threshold", f"{self.gate.threshold:.4f}")
         self.get_logger().info(f"HVS-Net {self.gate.model_id}, threshold {self.gate.threshold:.4f}")
