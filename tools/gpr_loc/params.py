@@ -48,8 +48,34 @@ def render_params_yaml(nodes: tuple[NodeSpec, ...] = GRAPH) -> str:
     return "\n".join(lines)
 
 
-def load_params_file(path: Path) -> dict[str, Config]:
-    """Validate a params file; returns each node's config. Errors name the file and the key."""
+LAUNCH_SECTION = "gpr_loc_launch"
+"""The launcher's own section of a parameters file (not a node; stripped before the nodes read the file):
+``remap``, a mapping of topic names to the names to use instead, for every node."""
+
+
+def launch_section(path: Path) -> dict[str, str]:
+    """The ``remap`` table of a params file's launcher section ({} without one); ConfigError names the file."""
+    doc = _read_yaml(path)
+    section = doc.get(LAUNCH_SECTION) or {}
+    if not isinstance(section, dict) or set(section) - {"remap"}:
+        raise ConfigError(f"{path}: section '{LAUNCH_SECTION}' may hold only 'remap' (a mapping of topic names)")
+    remap = section.get("remap") or {}
+    if not isinstance(remap, dict):
+        raise ConfigError(f"{path}: {LAUNCH_SECTION}.remap must map topic names to topic names")
+    for a, b in remap.items():
+        if not (isinstance(a, str) and isinstance(b, str) and a.startswith("/") and b.startswith("/")):
+            raise ConfigError(f"{path}: {LAUNCH_SECTION}.remap: {a!r}: {b!r} must be absolute topic names")
+    return dict(remap)
+
+
+def node_sections_yaml(path: Path) -> str:
+    """The params file without its launcher section: what the nodes' --params-file gets."""
+    doc = _read_yaml(path)
+    doc.pop(LAUNCH_SECTION, None)
+    return yaml.safe_dump(doc, sort_keys=False)
+
+
+def _read_yaml(path: Path) -> dict:
     try:
         text = Path(path).read_text()
     except OSError as exc:
@@ -62,8 +88,17 @@ def load_params_file(path: Path) -> dict[str, Config]:
         raise ConfigError(f"{path}{where}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
     if not isinstance(doc, dict):
         raise ConfigError(f"{path}: expected a mapping of node names to sections")
+    return doc
+
+
+def load_params_file(path: Path) -> dict[str, Config]:
+    """Validate a params file; returns each node's config. Errors name the file and the key."""
+    doc = _read_yaml(path)
+    launch_section(path)
     configs: dict[str, Config] = {}
     for node, section in doc.items():
+        if node == LAUNCH_SECTION:
+            continue
         if node not in BY_NAME:
             raise ConfigError(f"{path}: unknown node '{node}' (known: {', '.join(BY_NAME)})")
         values = (section or {}).get("ros__parameters", {}) if isinstance(section, dict) else None

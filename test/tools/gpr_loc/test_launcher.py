@@ -54,6 +54,28 @@ def test_launcher_with_fail_fast_stops_the_graph_when_a_node_dies(tmp_path, prob
     assert "gpr_odom exited with code" in launcher.stderr
 
 
+def test_a_remap_in_the_params_file_renames_the_topic_for_the_nodes_the_launcher_starts(tmp_path, probe):
+    from sensor_msgs.msg import Imu
+
+    from gpr_common.ros.qos import SENSOR_QOS
+
+    params = tmp_path / "robot.yaml"
+    params.write_text("gpr_loc_launch:\n  remap:\n    /imu/data: /robot/imu\n"
+                      "gpr_fusion:\n  ros__parameters:\n    publish_tf: false\n")
+    robot, default = (probe.node.create_publisher(Imu, name, SENSOR_QOS) for name in ("/robot/imu", "/imu/data"))
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "gpr_loc.cli", "launch", "--params", str(params), "--nodes", "gpr_fusion",
+         "--log-dir", str(tmp_path / "logs")], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        assert probe.spin_until(lambda: robot.get_subscription_count() == 1, timeout_s=30)
+        assert default.get_subscription_count() == 0
+    finally:
+        launcher.send_signal(signal.SIGINT)
+        output = launcher.communicate(timeout=15)[0].decode()
+    assert launcher.returncode == 0, output
+    assert "gpr_loc_launch" not in (tmp_path / "logs" / "node_params.yaml").read_text()
+
+
 def test_respawn_waits_longer_after_each_quick_exit_in_a_row():
     from gpr_loc.launcher import RESPAWN_MAX_DELAY_S, respawn_delay_s
 

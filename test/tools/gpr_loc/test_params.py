@@ -41,6 +41,8 @@ def test_every_parameter_line_carries_a_comment_with_its_default():
         ("gpr_odm:\n  ros__parameters: {}\n", "unknown node 'gpr_odm'"),
         ("gpr_odom: [1, 2]\n", "section 'gpr_odom' must hold a 'ros__parameters' mapping"),
         ("gpr_odom:\n  ros__parameters:\n    gate: [\n", "not valid YAML"),
+        ("gpr_loc_launch:\n  remap: {imu: /robot/imu}\n", "must be absolute topic names"),
+        ("gpr_loc_launch:\n  remaps: {}\n", "may hold only 'remap'"),
     ],
 )
 def test_a_bad_params_file_gives_one_error_naming_the_file(tmp_path, text, message):
@@ -57,3 +59,16 @@ def test_the_ros2_launch_file_starts_the_same_nodes_as_the_launcher():
     nodes = next(ast.literal_eval(n.value) for n in tree.body
                  if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "NODES")
     assert nodes == [(s.package, s.executable, s.name) for s in GRAPH]
+
+
+def test_the_launchers_section_is_read_apart_and_stripped_from_what_the_nodes_get(tmp_path):
+    import yaml
+
+    from gpr_loc.params import launch_section, node_sections_yaml
+
+    path = tmp_path / "p.yaml"
+    path.write_text("gpr_loc_launch:\n  remap:\n    /imu/data: /robot/imu\n"
+                    "gpr_fusion:\n  ros__parameters:\n    publish_tf: false\n")
+    assert launch_section(path) == {"/imu/data": "/robot/imu"}
+    assert load_params_file(path)["gpr_fusion"].publish_tf is False
+    assert yaml.safe_load(node_sections_yaml(path)) == {"gpr_fusion": {"ros__parameters": {"publish_tf": False}}}

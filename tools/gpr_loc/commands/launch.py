@@ -9,7 +9,7 @@ from pathlib import Path
 from gpr_common.errors import ConfigError
 from gpr_loc.graph import BY_NAME, GRAPH, default_params_file
 from gpr_loc.launcher import Launcher, LaunchOptions, install_stop_handlers
-from gpr_loc.params import load_params_file, render_params_yaml
+from gpr_loc.params import launch_section, load_params_file, node_sections_yaml, render_params_yaml
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "node, and stop it cleanly on Ctrl-C / SIGTERM (SIGINT to every node, then SIGTERM, then SIGKILL)."
     )
     parser.add_argument("--params", type=Path, default=None, metavar="FILE",
-                        help="ROS 2 parameters YAML, one section per node (default: the shipped gpr_loc.yaml)")
+                        help="ROS 2 parameters YAML, one section per node (default: the shipped gpr_loc.yaml); an "
+                        "optional gpr_loc_launch section's remap table renames topics for every node")
     parser.add_argument("--log-dir", type=Path, default=None, metavar="DIR",
                         help="per-node log files go here (default: log/launch-<time>)")
     parser.add_argument("--nodes", nargs="+", choices=list(BY_NAME), default=None,
@@ -43,10 +44,17 @@ def main(args: argparse.Namespace) -> int:
     if not params.is_file():
         raise ConfigError(f"{params}: parameters file not found")
     load_params_file(params)  # fail before starting anything
+    remap = launch_section(params)
     log_dir = args.log_dir or Path("log") / time.strftime("launch-%Y%m%d-%H%M%S")
     nodes = tuple(BY_NAME[n] for n in args.nodes) if args.nodes else GRAPH
-    launcher = Launcher(LaunchOptions(params_file=params.resolve(), log_dir=log_dir, nodes=nodes,
+    node_params = params.resolve()
+    if remap:  # the nodes get the file without the launcher's section, which rcl would refuse
+        log_dir.mkdir(parents=True, exist_ok=True)
+        node_params = (log_dir / "node_params.yaml").resolve()
+        node_params.write_text(node_sections_yaml(params))
+    remaps = tuple(arg for a, b in remap.items() for arg in ("-r", f"{a}:={b}"))
+    launcher = Launcher(LaunchOptions(params_file=node_params, log_dir=log_dir, nodes=nodes,
                                       use_sim_time=args.use_sim_time, fail_fast=args.fail_fast,
-                                      respawn=args.respawn, grace_s=args.grace))
+                                      respawn=args.respawn, grace_s=args.grace, extra_ros_args=remaps))
     install_stop_handlers(launcher)
     return launcher.run()
