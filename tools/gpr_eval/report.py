@@ -540,7 +540,8 @@ def gain_line(doc: Mapping[str, Any]) -> str:
         return ""
     parts = []
     for group, row in gain.items():
-        pct = {m: "n/a" if row.get(m) is None else f"{100 * row[m]:.0f} %" for m in GPR_MODES}
+        pct = {m: "n/a" if row.get(m) is None else f"{100 * row[m] + 0.0:.0f} %".replace("-0 %", "0 %")
+               for m in GPR_MODES}
         parts.append(f"{group} {pct['continuous']} / {pct['intermittent']}")
     wheel = overall.get("imu_we_exact_wheel")
     line = (f"Gain captured (continuous / intermittent), the share of the way from IMU+WE down to continuous fusion of "
@@ -669,6 +670,8 @@ def steps_line(doc: Mapping[str, Any]) -> str:
     worse, runs = 0, 0
     for e in doc.get("sequences", []):
         for mode, kinds in e.get("lateral_steps", {}).items():
+            if mode not in MODES:  # the ceilings are references, not the system's trajectories
+                continue
             for kind, summary in kinds.items():
                 counts[kind][0] += summary["steps_over_10cm"]
                 counts[kind][1] = max(counts[kind][1], summary["max_lateral_step_m"] or 0.0)
