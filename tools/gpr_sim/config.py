@@ -50,6 +50,18 @@ class SimConfig(Config):
         1.0, "heading error of the orientation output", unit="deg", lo=0.0, hi=30.0
     )
     gravity_mps2: float = param(9.80665, "gravity magnitude", unit="m/s^2", lo=9.7, hi=9.9)
+    imu_rotation_rpy_deg: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), "mounting of the IMU: its axes' rotation in base_link as roll, pitch, yaw (x-y-z, fixed "
+        "axes); its samples are in its own axes", unit="deg", lo=-180.0, hi=180.0,
+    )
+    imu_lever_arm_m: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), "mounting of the IMU: its position in base_link (x forward, y left, z up); it feels the "
+        "centripetal and tangential acceleration of that point", unit="m", lo=-5.0, hi=5.0,
+    )
+    gpr_lever_arm_m: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), "mounting of the GPR antenna: its position in base_link; the traces are taken where it "
+        "is, so in a turn it travels further or less far than the body origin", unit="m", lo=-5.0, hi=5.0,
+    )
 
     wheel_rate_hz: float = param(50.0, "wheel encoder sample rate", unit="Hz", lo=1.0, hi=1000.0)
     wheel_ppr: int = param(1024, "encoder counts per wheel revolution", lo=16, hi=100000)
@@ -82,3 +94,6 @@ class SimConfig(Config):
             raise ConfigError("gpr_sim.wheel_scale_error_min: above wheel_scale_error_max")
         if self.speed_min_mps >= self.speed_max_mps:
             raise ConfigError("gpr_sim.speed_min_mps: not below speed_max_mps")
+        for name in ("imu_rotation_rpy_deg", "imu_lever_arm_m", "gpr_lever_arm_m"):
+            if len(getattr(self, name)) != 3:
+                raise ConfigError(f"gpr_sim.{name}: needs 3 values, got {len(getattr(self, name))}")

@@ -88,6 +88,9 @@ def simulate_imu(
     zeros = np.zeros(n)
     f_body = np.stack([k.a_fwd_mps2, k.lateral_accel_mps2, np.full(n, cfg.gravity_mps2)], axis=1)
     omega_body = np.stack([zeros, zeros, k.yaw_rate_radps], axis=1)
+    mounted = any(cfg.imu_rotation_rpy_deg) or any(cfg.imu_lever_arm_m)
+    if mounted:
+        f_body, omega_body, r_body_imu = mount_imu(f_body, omega_body, t, cfg)
 
     gb = random_walk(rng, t, start=rng.normal(0.0, cfg.gyro_bias_init, 3), density=cfg.gyro_bias_walk)
     ab = random_walk(rng, t, start=rng.normal(0.0, cfg.accel_bias_init, 3), density=cfg.accel_bias_walk)
@@ -101,7 +104,28 @@ def simulate_imu(
     pitch_e = ou_process(rng, t, tau_s=5.0, sigma=tilt)
     yaw_e = ou_process(rng, t, tau_s=60.0, sigma=np.radians(cfg.orient_yaw_sigma_deg))
     orient = quat_wxyz_from_euler(roll_e, pitch_e, k.yaw_rad + yaw_offset + yaw_e)
+    if mounted:  # the IMU's own orientation: the body's, then its mounting
+        from scipy.spatial.transform import Rotation
+
+        q = Rotation.from_quat(orient[:, [1, 2, 3, 0]]) * Rotation.from_matrix(r_body_imu)
+        orient = q.as_quat()[:, [3, 0, 1, 2]]
     return ImuSim(ImuTable(t_ns, accel, gyro, orient), gb, ab, yaw_offset)
+
+
+def mount_imu(
+    f_body: np.ndarray, omega_body: np.ndarray, t_s: np.ndarray, cfg: SimConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What an IMU mounted as ``cfg`` says (`imu_rotation_rpy_deg`, `imu_lever_arm_m`) feels, from the body
+    origin's specific force ``f_body`` and rate ``omega_body`` (N, 3) at times ``t_s`` (N,): the specific force of
+    its point, f + alpha x r + omega x (omega x r), and both in its own axes; and R (3, 3), its axes in base_link
+    (v_body = R v_imu)."""
+    from scipy.spatial.transform import Rotation
+
+    r = np.asarray(cfg.imu_lever_arm_m, dtype=np.float64)
+    rot = Rotation.from_euler("xyz", cfg.imu_rotation_rpy_deg, degrees=True).as_matrix()
+    alpha = np.gradient(omega_body, t_s, axis=0) if t_s.size > 1 else np.zeros_like(omega_body)
+    f_point = f_body + np.cross(alpha, r) + np.cross(omega_body, np.cross(omega_body, r))
+    return f_point @ rot, omega_body @ rot, rot
 
 
 @dataclass(frozen=True, eq=False)

@@ -104,10 +104,15 @@ def simulate(cfg: SimConfig, *, progress: bool = False) -> Simulation:
     )
     t_gpr = rel_seconds(gpr_ns, start_ns)
     at_trace = traj.sample(t_gpr)
+    antenna_xy = at_trace.p_world_m[:, :2]
+    if any(cfg.gpr_lever_arm_m):  # the traces are taken where the antenna is
+        rx, ry = cfg.gpr_lever_arm_m[0], cfg.gpr_lever_arm_m[1]
+        c, s = np.cos(at_trace.yaw_rad), np.sin(at_trace.yaw_rad)
+        antenna_xy = antenna_xy + np.stack([c * rx - s * ry, s * rx + c * ry], axis=1)
     speed = WaveSpeedField(model)
-    v_local = speed(at_trace.p_world_m[:, 0], at_trace.p_world_m[:, 1])
+    v_local = speed(antenna_xy[:, 0], antenna_xy[:, 1])
     subsurface = Subsurface(model, cfg.seed)
-    path = TracePath(at_trace.p_world_m[:, :2], at_trace.yaw_rad, v_local, time_zero_ns(rng[3], t_gpr))
+    path = TracePath(antenna_xy, at_trace.yaw_rad, v_local, time_zero_ns(rng[3], t_gpr))
     traces = synthesize(path, subsurface, rng[3], t_gpr)
     stages.update()
 

@@ -135,6 +135,14 @@ gpr_fusion:
   ros__parameters:
     # fuse GPR forward-speed observations (false: IMU + wheel encoder only); default true
     use_gpr: true
+    # rotation of the IMU's axes in base_link, roll pitch yaw about fixed x y z (v_base = R v_imu); its samples are turned into base_link's [rad]; range -3.1416..3.1416; default [0.0, 0.0, 0.0]
+    imu_mount_rpy_rad: [0.0, 0.0, 0.0]
+    # position of the IMU in base_link: its centripetal and tangential acceleration is taken out of its samples [m]; range -5.0..5.0; default [0.0, 0.0, 0.0]
+    imu_mount_xyz_m: [0.0, 0.0, 0.0]
+    # position of the GPR antenna in base_link: its speed v + omega x r is turned into the body origin's [m]; range -5.0..5.0; default [0.0, 0.0, 0.0]
+    gpr_antenna_xyz_m: [0.0, 0.0, 0.0]
+    # frame_id the IMU messages should carry (the frame the mounting describes); a message with another is used, counted and warned about once; empty = not checked; default 
+    imu_frame: ''
     # frame of the published pose (header.frame_id of /odometry and TF); default odom
     odom_frame: odom
     # body frame (child_frame_id of /odometry and TF); default base_link

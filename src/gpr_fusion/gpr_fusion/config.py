@@ -21,6 +21,24 @@ class FusionConfig(Config):
 
     use_gpr: bool = param(True, "fuse GPR forward-speed observations (false: IMU + wheel encoder only)")
 
+    # Mounting (REP-105 extrinsics of the sensors on base_link; mounting.py).
+    imu_mount_rpy_rad: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), "rotation of the IMU's axes in base_link, roll pitch yaw about fixed x y z (v_base = R "
+        "v_imu); its samples are turned into base_link's", unit="rad", lo=-3.1416, hi=3.1416,
+    )
+    imu_mount_xyz_m: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), "position of the IMU in base_link: its centripetal and tangential acceleration is taken "
+        "out of its samples", unit="m", lo=-5.0, hi=5.0,
+    )
+    gpr_antenna_xyz_m: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), "position of the GPR antenna in base_link: its speed v + omega x r is turned into the "
+        "body origin's", unit="m", lo=-5.0, hi=5.0,
+    )
+    imu_frame: str = param(
+        "", "frame_id the IMU messages should carry (the frame the mounting describes); a message with another "
+        "is used, counted and warned about once; empty = not checked",
+    )
+
     # Outputs of the node (REP-105 frames).
     odom_frame: str = param("odom", "frame of the published pose (header.frame_id of /odometry and TF)")
     base_frame: str = param("base_link", "body frame (child_frame_id of /odometry and TF)")

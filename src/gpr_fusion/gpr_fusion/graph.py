@@ -92,6 +92,7 @@ from gpr_fusion.continuity import ContinuousPose
 from gpr_fusion.factors import gpr_speed_factor, interpolation_alpha, non_holonomic_factor, wheel_factor
 from gpr_fusion.frames import pose_cov_ros, quat_xyzw, twist_cov_ros
 from gpr_fusion.imu import ImuInterval, preintegration_params
+from gpr_fusion.mounting import Mounting
 from gpr_fusion.state import Estimate, ResetEvent, TrajectoryHistory, Update, UpdateStats
 from gpr_fusion.trigger import IMU_COUNT, TIMER, KeyframeTrigger
 from gpr_fusion.wheel_scale import WheelScaleFilter
@@ -203,12 +204,14 @@ class FusionEstimator:
             gate_sigmas=c.wheel_scale_gate_sigmas, gpr_bias_sigma=c.wheel_scale_gpr_bias_sigma,
         )
         self._continuity = ContinuousPose(c.odom_max_correction_mps, c.odom_max_correction_radps)
+        self._mount = Mounting(c.imu_mount_rpy_rad, c.imu_mount_xyz_m, c.gpr_antenna_xyz_m)
         self._begin_init()
 
     # ----------------------------------------------------------------------------- inputs
 
     def add_imu(self, t_ns: int, accel_mps2: np.ndarray, gyro_radps: np.ndarray) -> Update | None:
-        """One IMU sample: (3,) specific force (reads +g on z at rest) and (3,) rate, body frame."""
+        """One IMU sample: (3,) specific force (reads +g on z at rest) and (3,) rate, in the IMU's axes (base_link's
+        unless the config gives its mounting)."""
         t_ns = inputs.as_stamp(t_ns, "t_ns")
         accel = inputs.as_vec3(accel_mps2, "accel_mps2")
         gyro = inputs.as_vec3(gyro_radps, "gyro_radps")
@@ -218,6 +221,7 @@ class FusionEstimator:
             return None
         if not self._stamp_ok("imu", t_ns):
             return None
+        accel, gyro = self._mount.imu_to_body(t_ns, accel, gyro)
         self._counters["imu_accepted"] += 1
         if self._phase == INIT:
             self._init_samples.append((t_ns, accel, gyro))
@@ -272,6 +276,7 @@ class FusionEstimator:
         if bad is not None:
             self._counters[f"gpr_rejected_{bad}"] += 1
             return False
+        v = self._mount.gpr_to_body(t_start_ns, t_end_ns, v)  # the antenna's speed -> the body origin's
         t_mid_ns = (t_start_ns + t_end_ns) // 2
         if not self._stamp_ok("gpr", t_mid_ns):
             return False

@@ -13,7 +13,7 @@ def test_imu_fields_read_from_cdr_equal_the_message_serialised_by_rclpy(frame_id
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import Imu
 
-    from gpr_common.ros.cdr import imu_from_cdr
+    from gpr_common.ros.cdr import frame_id_from_cdr, imu_from_cdr
 
     rng = np.random.default_rng(len(frame_id))
     msg = Imu()
@@ -28,6 +28,7 @@ def test_imu_fields_read_from_cdr_equal_the_message_serialised_by_rclpy(frame_id
     a.x, a.y, a.z = accel.tolist()
     w.x, w.y, w.z = gyro.tolist()
     t_ns, accel_read, gyro_read = imu_from_cdr(serialize_message(msg))
+    assert frame_id_from_cdr(serialize_message(msg), "/imu/data") == frame_id
     assert t_ns == 1_613_063_708_123_456_789
     np.testing.assert_array_equal(accel_read, accel)
     np.testing.assert_array_equal(gyro_read, gyro)

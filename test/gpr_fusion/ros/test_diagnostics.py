@@ -1,5 +1,5 @@
 """The fusion node's /diagnostics as an operator sees them, on a remapped IMU topic: OK while the sensors come,
-ERROR while the IMU is silent, OK again once it is back."""
+ERROR while the IMU is silent, OK again once it is back; IMU messages in another frame than imu_frame counted."""
 
 from __future__ import annotations
 
@@ -30,7 +30,8 @@ def test_a_remapped_imu_is_received_and_its_silence_turns_the_fusion_node_error_
     wheel_pub = probe.node.create_publisher(Odometry, "/wheel/odometry", SENSOR_QOS)
     node = start_process(sys.executable, "-m", "gpr_fusion.ros.node", "--ros-args", "-r", "/imu/data:=/robot/imu",
                          "-p", "diagnostics_period_s:=0.2", "-p", "diagnostics_window_s:=2.0",
-                         "-p", "imu_expected_rate_hz:=150.0", "-p", "wheel_expected_rate_hz:=40.0", name="gpr_fusion")
+                         "-p", "imu_expected_rate_hz:=150.0", "-p", "wheel_expected_rate_hz:=40.0",
+                         "-p", "imu_frame:=imu_link", name="gpr_fusion")
     assert probe.spin_until(lambda: imu_pub.get_subscription_count() == 1, timeout_s=30), node.output()
     assert stray.get_subscription_count() == 0
 
@@ -62,6 +63,7 @@ def test_a_remapped_imu_is_received_and_its_silence_turns_the_fusion_node_error_
     assert level == b"\x00" and values["level"] == "OK", message
     assert int(values["received /imu/data"]) > 200  # what came on /robot/imu, under the input's name
     assert float(values["rate /imu/data [Hz]"]) > 50
+    assert int(values["imu frame_id mismatches"]) > 200  # sent as base_link, imu_frame says imu_link: used, counted
     drive(2.5, imu=False)
     level, message, values = state()
     assert level == b"\x02" and "/imu/data silent for" in message, message
@@ -70,3 +72,4 @@ def test_a_remapped_imu_is_received_and_its_silence_turns_the_fusion_node_error_
     assert values["level"] == "OK", message
     assert node.interrupt() == 0
     assert "Traceback" not in node.output()
+    assert node.output().count("frame_id 'base_link', expected 'imu_link'") == 1  # warned once

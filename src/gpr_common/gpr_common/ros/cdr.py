@@ -23,6 +23,12 @@ def _cdr_start(data: bytes, topic: str) -> tuple[str, int, int]:
     return order, sec * 1_000_000_000 + nanosec, 16 + frame_len
 
 
+def frame_id_from_cdr(data: bytes, topic: str) -> str:
+    """The header frame_id of a CDR message whose first field is a std_msgs/Header."""
+    _, _, end = _cdr_start(data, topic)
+    return data[16:end].rstrip(b"\0").decode("utf-8", errors="replace")
+
+
 def stamp_from_cdr(data: bytes, topic: str) -> int:
     """The header stamp [ns] of a CDR message whose first field is a std_msgs/Header."""
     return _cdr_start(data, topic)[1]

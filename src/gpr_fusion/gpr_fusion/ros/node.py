@@ -38,7 +38,7 @@ from std_msgs.msg import Header
 from tf2_msgs.msg import TFMessage
 
 from gpr_common.errors import MessageError
-from gpr_common.ros.cdr import imu_from_cdr, wheel_from_cdr
+from gpr_common.ros.cdr import frame_id_from_cdr, imu_from_cdr, wheel_from_cdr
 from gpr_common.ros.convert import ns_to_stamp, stamp_to_ns
 from gpr_common.ros.node import GprNode
 from gpr_common.ros.polling import PolledGroup, take_waiting
@@ -97,6 +97,7 @@ class FusionNode(GprNode[FusionConfig]):
         self.watch(WHEEL_TOPIC, "wheel_expected_rate_hz", 50.0)
         self.watch(GPR_TOPIC, "gpr_expected_rate_hz", 0.0)  # intermittent: only the salient pairs' speeds come
         self.last_position_sigma_m: np.ndarray | None = None
+        self.imu_frame_mismatches = 0
         self.create_timer(TIMER_CHECK_S, self.on_timer)
 
     # ------------------------------------------------------------------ inputs
@@ -114,6 +115,8 @@ class FusionNode(GprNode[FusionConfig]):
         imu, wheel = imu or [], wheel or []
         take_waiting(self.imu_sub, imu)
         take_waiting(self.wheel_sub, wheel)
+        if self.config.imu_frame:
+            self._check_imu_frames(imu)
         streams = (self._decode(IMU_TOPIC, imu_from_cdr, imu, _IMU), self._decode(WHEEL_TOPIC, wheel_from_cdr, wheel,
                                                                                   _WHEEL))
         for t_ns, kind, fields in heapq.merge(*streams, key=lambda item: (item[0], item[1])):
@@ -126,6 +129,23 @@ class FusionNode(GprNode[FusionConfig]):
                         self.imu_rate_pub.publish(self.odometry(estimate))
             else:
                 self._call(WHEEL_TOPIC, self.core.add_wheel, t_ns, *fields)
+
+    def _check_imu_frames(self, messages: list[bytes]) -> None:
+        """Count the IMU messages whose frame_id is not `imu_frame` (they are still used: the mounting parameters
+        say how the IMU sits); the first one is warned about."""
+        for data in messages:
+            try:
+                frame = frame_id_from_cdr(data, IMU_TOPIC)
+            except MessageError:
+                continue  # _decode counts it
+            if frame != self.config.imu_frame:
+                self.imu_frame_mismatches += 1
+                if self.imu_frame_mismatches == 1:
+                    self.get_logger().warning(
+                        f"{IMU_TOPIC}: frame_id {frame!r}, expected {self.config.imu_frame!r} (imu_frame): the "
+                        "samples are used with the imu_mount_* parameters; check that they describe this IMU")
+        if self.imu_frame_mismatches:
+            self.set_diagnostic("imu frame_id mismatches", self.imu_frame_mismatches)
 
     def _decode(self, topic: str, decode, messages: list[bytes], kind: int) -> list[tuple]:  # noqa: ANN001
         """(stamp, kind, fields) of each message that `decode` reads; the others are counted as dropped."""
