@@ -18,6 +18,10 @@ per site and overall:
   cannot tell those from moving empty pairs, so it either reads them as moving (standstill mean up)
   or reads every empty pair as 0 (the ungated floor becomes ``rmse_if_empty_read_0``).
 
+It also prints the scale floor of the wave speed: a reader that converts with the site's mean wave speed
+(`gpr_odom.focus.SITE_WAVE_SPEEDS_MPNS`) while the local one varies along the track is off in scale by
+``sum d v_site / v_local / sum d - 1`` over a sequence (d the distance per trace): the mean |bias| per site.
+
 With ``--weights`` (default: the shipped GPR-OdomNet) it also prints the network's RMSE on the pairs
 that are not empty, moving ones only, beside the wheel encoder's on the same pairs: what is left
 to the reader where the traces can say.
@@ -57,6 +61,14 @@ def block_mean_m(truth: dict, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray, half
     return (s[hi] - s[lo]) / np.maximum(hi - lo, 1) * (ic - ip)
 
 
+def wave_speed_bias(truth: dict, site_speed_mpns: float) -> float:
+    """The scale bias of a reader that converts with ``site_speed_mpns`` over one sequence (the distance-weighted
+    mean of site speed / local speed, less 1)."""
+    d = np.abs(np.diff(truth["trace_abs_dist_m"]))
+    v = truth["trace_wave_speed_mpns"][1:]
+    return float(np.sum(d * site_speed_mpns / v) / max(float(np.sum(d)), 1e-12) - 1.0)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--split", choices=("val", "test"), default="val", help="benchmark split (default val)")
@@ -66,12 +78,14 @@ def main() -> int:
     args = parser.parse_args()
 
     from gpr_odom.dataset import load_pairs
+    from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS
     from gpr_odom.inference import OdomEstimator
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name, simulate_to
     from gpr_sim.truth import truth_path
 
     rows: dict[str, list[np.ndarray]] = {}
+    scale_floor: dict[str, list[float]] = {}
     for entry in load_benchmark().select(split=args.split):
         folder = DATA_DIR / sequence_name(entry.config())
         if not (folder.is_dir() and truth_path(folder).is_file()):
@@ -88,6 +102,7 @@ def main() -> int:
         cols = (np.abs(sp.labels.dist_m[ok]), np.abs(sp.labels.wheel_m[ok]), net, snr, mean_m)
         for key in (entry.site, "overall"):
             rows.setdefault(key, []).append(np.stack(cols))
+        scale_floor.setdefault(entry.site, []).append(wave_speed_bias(z, SITE_WAVE_SPEEDS_MPNS[entry.site]))
 
     print(f"split {args.split}; empty: matched-filter SNR of the reflector echoes < {args.empty_snr:g}; "
           "distances per pair in cm")
@@ -117,6 +132,8 @@ def main() -> int:
               f"{100 * np.mean(empty[still]):10.1f}% | {rmse(mean_m[readable], truth[readable]):10.2f} "
               f"{rmse(net[readable], truth[readable]):6.2f} {rmse(net[readable], mean_m[readable]):8.2f} "
               f"{rmse(wheel[readable], truth[readable]):6.2f} {rmse(net, truth):7.2f}")
+    print("scale floor of the wave speed, mean |per-sequence bias| [%]: "
+          + ", ".join(f"{site} {100 * np.mean(np.abs(b)):.2f}" for site, b in scale_floor.items()))
     return 0
 
 

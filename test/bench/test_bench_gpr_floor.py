@@ -37,3 +37,11 @@ def test_the_block_mean_displacement_is_exact_at_constant_speed_and_the_blocks_a
     got = floor.block_mean_m(truth, t[[80]], t[[88]], 32)
     assert got == pytest.approx([(truth["trace_abs_dist_m"][120] - truth["trace_abs_dist_m"][48]) / 72 * 8])
     assert got != pytest.approx(truth["trace_abs_dist_m"][88] - truth["trace_abs_dist_m"][80])
+
+
+def test_the_wave_speed_floor_is_the_distance_weighted_ratio_of_the_site_speed_to_the_local_one():
+    truth = _truth(np.arange(100) * 0.03, np.zeros(100))
+    truth["trace_wave_speed_mpns"] = np.full(100, 0.11)
+    assert floor.wave_speed_bias(truth, 0.10) == pytest.approx(0.10 / 0.11 - 1.0)
+    truth["trace_wave_speed_mpns"] = np.where(np.arange(100) < 50, 0.09, 0.11)  # half the track each
+    assert floor.wave_speed_bias(truth, 0.10) == pytest.approx((49 * 0.10 / 0.09 + 50 * 0.10 / 0.11) / 99 - 1.0)
