@@ -7,7 +7,7 @@ import torch
 
 from gpr_odom.config import ModelConfig
 from gpr_odom.errors import OdomInputError
-from gpr_odom.model import GprOdomNet, MaxPool2x2, parameter_count
+from gpr_odom.model import GprOdomNet, parameter_count
 
 
 def windows(cfg: ModelConfig, batch: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
@@ -107,14 +107,6 @@ def test_a_few_pairs_are_overfitted_to_millimetres_in_a_few_hundred_steps(small_
     with torch.no_grad():
         rmse = float(torch.sqrt(torch.mean((model(prev, curr, site) - target) ** 2)))
     assert first > 0.05 and rmse < 0.005, (first, rmse)
-
-
-@pytest.mark.parametrize("shape", [(2, 3, 8, 6), (1, 4, 13, 9)])
-def test_the_fast_max_pool_equals_torchs_with_and_without_gradients(shape):
-    x = torch.randn(shape)
-    with torch.no_grad():
-        torch.testing.assert_close(MaxPool2x2()(x), torch.nn.functional.max_pool2d(x, 2))
-    torch.testing.assert_close(MaxPool2x2()(x.requires_grad_()), torch.nn.functional.max_pool2d(x, 2))
 
 
 def test_an_unknown_site_name_is_refused_and_empty_means_the_blind_scale():

@@ -11,7 +11,7 @@ import torch
 from gpr_common.errors import ConfigError
 from gpr_saliency.config import VARIANTS, HvsModelConfig
 from gpr_saliency.errors import SaliencyInputError
-from gpr_saliency.model import HvsNet, MaxPool2x2, parameter_count, row_whitening
+from gpr_saliency.model import HvsNet, parameter_count, row_whitening
 
 
 def windows(cfg: HvsModelConfig, batch: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
@@ -130,12 +130,6 @@ def test_gradients_reach_every_parameter_of_every_branch(small_cfg):
     model(prev, curr).square().sum().backward()
     missing = [name for name, p in model.named_parameters() if p.grad is None or not torch.any(p.grad != 0)]
     assert missing == []
-
-
-def test_the_fast_max_pool_equals_torchs():
-    x = torch.randn(2, 3, 9, 7)
-    with torch.no_grad():
-        torch.testing.assert_close(MaxPool2x2()(x), torch.nn.functional.max_pool2d(x, 2))
 
 
 def test_a_small_model_learns_to_tell_structured_pairs_from_noise_in_a_few_steps(

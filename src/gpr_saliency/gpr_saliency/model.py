@@ -15,7 +15,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from gpr_odom.model import MaxPool2x2
+from gpr_common.nn import MaxPool2x2
 from gpr_saliency.config import HvsModelConfig
 from gpr_saliency.errors import SaliencyInputError
 

@@ -1,0 +1,16 @@
+"""The networks' shared layers: the fast 2x2 max pool is torch's, with and without gradients."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from gpr_common.nn import MaxPool2x2
+
+
+@pytest.mark.parametrize("shape", [(2, 3, 8, 6), (1, 4, 13, 9), (2, 3, 9, 7)])
+def test_the_fast_max_pool_equals_torchs_with_and_without_gradients(shape):
+    x = torch.randn(shape)
+    with torch.no_grad():
+        torch.testing.assert_close(MaxPool2x2()(x), torch.nn.functional.max_pool2d(x, 2))
+    torch.testing.assert_close(MaxPool2x2()(x.requires_grad_()), torch.nn.functional.max_pool2d(x, 2))
