@@ -99,3 +99,11 @@ def test_nothing_is_graded_before_the_clock_starts_and_a_clock_jump_back_starts_
 def test_a_window_must_be_positive():
     with pytest.raises(ValueError, match="window_s"):
         InputHealth([], window_s=0.0)
+
+
+def test_a_drop_on_a_topic_that_is_not_watched_warns_too(feed: Feed):
+    for _ in range(6):
+        feed.second()
+    feed.dropped["/odometry"] = 1  # an output the node refused to publish, say
+    report = feed.second()
+    assert report.level == WARN and "/odometry: 1 dropped in the last 5 s" in report.message

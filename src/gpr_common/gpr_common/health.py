@@ -4,7 +4,8 @@
 diagnostics report, and grades the node:
 
 - **WARN** while a watched topic's measured rate (messages received over the last ``window_s``) is
-  under half its expected rate, or while it had a message dropped within the last ``window_s``;
+  under half its expected rate, or while any topic of the node had a message dropped within the last
+  ``window_s``;
 - **ERROR** while a watched topic has been silent (no message received) for longer than its
   timeout, or while the node reported an event that needs attention (a fusion reset) within the
   last ``window_s``;
@@ -67,15 +68,16 @@ class InputHealth:
 
     def update(self, now_ns: int, received: Mapping[str, int], dropped: Mapping[str, int], events: int = 0,
                event_name: str = "reset") -> HealthReport:
-        """Sample the counters at ``now_ns``: ``received`` and ``dropped`` (topic -> total so far) and ``events`` (a
-        running count of events that need attention, named ``event_name``); the grade as of now."""
+        """Sample the counters at ``now_ns``: ``received`` (watched topic -> total so far), ``dropped`` (any topic ->
+        total so far) and ``events`` (a running count of events that need attention, named ``event_name``); the
+        grade as of now."""
         if now_ns <= 0:
             return HealthReport(OK, "waiting for the clock", ())
         if self._last_ns is None or now_ns < self._last_ns:
             self._restart(now_ns)
         self._last_ns = now_ns
         recv = {w.topic: int(received.get(w.topic, 0)) for w in self.watches}
-        drop = {w.topic: int(dropped.get(w.topic, 0)) for w in self.watches}
+        drop = {topic: int(n) for topic, n in dropped.items()}  # every topic's drops count, watched or not
         if self._samples:
             _, prev_recv, _, _ = self._samples[-1]
             for topic, n in recv.items():
@@ -112,9 +114,11 @@ class InputHealth:
             # a full window is needed before a rate is judged (a topic that just started is not slow)
             if w.expected_hz > 0 and rate is not None and span_s >= 0.9 * window_s and rate < 0.5 * w.expected_hz:
                 warnings.append(f"{w.topic} at {rate:.1f} Hz, expected {w.expected_hz:g} Hz")
-            n_drop = drop1[w.topic] - drop0[w.topic]
+
+        for topic in sorted(drop1):
+            n_drop = drop1[topic] - drop0.get(topic, 0)
             if n_drop > 0:
-                warnings.append(f"{w.topic}: {n_drop} dropped in the last {window_s:g} s")
+                warnings.append(f"{topic}: {n_drop} dropped in the last {window_s:g} s")
         if self._event_ns is not None and now_ns - self._event_ns < self.window_ns:
             errors.append(f"{event_name} {(now_ns - self._event_ns) * 1e-9:.1f} s ago")
         level = ERROR if errors else WARN if warnings else OK

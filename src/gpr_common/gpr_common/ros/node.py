@@ -194,7 +194,7 @@ class GprNode(Node, Generic[C]):
     def publish_diagnostics(self) -> None:
         level, message, graded = OK, "ok", ()
         if self.health is not None:
-            dropped = {w.topic: self.counters.dropped_total(w.topic) for w in self._watches}
+            dropped = {topic: self.counters.dropped_total(topic) for topic, _ in self.counters.dropped}
             report = self.health.update(self.get_clock().now().nanoseconds, self.counters.received, dropped,
                                         self.health_events())
             level, message, graded = report.level, report.message, report.values
