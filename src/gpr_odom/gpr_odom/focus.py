@@ -195,24 +195,34 @@ class FocusReader:
 
         Noise, whatever its correlations and sparsity after the preprocessing, stacks alike along a
         parabola and its mirror image; a diffraction focuses only along its own."""
+        img_spec, n = self._image_spectrum(block)
+        return np.stack([self._kurtosis(img_spec, n, 0), self._kurtosis(img_spec, n, 1)])
+
+    def _image_spectrum(self, block: np.ndarray) -> tuple[np.ndarray, int]:
+        """The rfft2 of the block ``(R, N)`` resampled to squared time, at the operators' padded size; and N."""
         x = np.asarray(block)
         if x.ndim != 2 or x.shape[0] != self.rows:
             raise OdomInputError(f"block must be ({self.rows}, N), got {x.shape}")
         img = self._resample @ whiten(x)  # (T, N)
-        spec, n_tau, n_h = self._operators(x.shape[1])
-        img_spec = scipy.fft.rfft2(img.astype(np.float32), s=(n_tau, n_h))
-        stacks = scipy.fft.irfft2(img_spec[None, None] * spec, s=(n_tau, n_h))
-        s2 = np.square(stacks[..., : self.tau.size, : x.shape[1]])
-        w = self._row_weight[None, None, :, None]
-        m2 = np.sum(w * s2, axis=(2, 3))
-        m4 = np.sum(w * s2 * s2, axis=(2, 3))
-        return m4 / np.maximum(m2 * m2, 1e-30)  # (2, C)
+        _, n_tau, n_h = self._operators(x.shape[1])
+        return scipy.fft.rfft2(img.astype(np.float32), s=(n_tau, n_h)), x.shape[1]
+
+    def _kurtosis(self, img_spec: np.ndarray, n_traces: int, kind: int, which: slice = slice(None)) -> np.ndarray:
+        """The depth-weighted kurtosis (C',) of the stacks of operator ``kind`` (0 focusing, 1 mirrored) for the
+        candidates ``which``."""
+        spec, n_tau, n_h = self._operators(n_traces)
+        stacks = scipy.fft.irfft2(img_spec[None] * spec[kind][which], s=(n_tau, n_h))
+        s2 = np.square(stacks[..., : self.tau.size, :n_traces])
+        w = self._row_weight[None, :, None]
+        m2 = np.sum(w * s2, axis=(-2, -1))
+        m4 = np.sum(w * s2 * s2, axis=(-2, -1))
+        return m4 / np.maximum(m2 * m2, 1e-30)
 
     def read(self, block: np.ndarray) -> FocusReading:
         """The reading of one block ``(R, N)``: the peak of the focusing curve; the confidence is its height
         over the reference curve's at the same candidate, less 1."""
-        both = self.curves(block)
-        k = both[0]
+        img_spec, n = self._image_spectrum(block)
+        k = self._kurtosis(img_spec, n, 0)
         i = int(np.argmax(k))
         log_d = np.log(self.candidates_m)
         peak = log_d[i]
@@ -221,7 +231,8 @@ class FocusReader:
             den = a - 2.0 * b + c
             if den < 0:
                 peak = log_d[i] + 0.5 * (a - c) / den * (log_d[1] - log_d[0])
-        conf = float(both[0, i] / max(float(both[1, i]), 1e-30) - 1.0)
+        reference = float(self._kurtosis(img_spec, n, 1, slice(i, i + 1))[0])  # the mirrored stack, at the peak only
+        conf = float(k[i] / max(reference, 1e-30) - 1.0)
         delta = float(np.exp(peak))
         return FocusReading(delta if conf >= self.cfg.confidence_floor else 0.0, delta, conf, k)
 
