@@ -70,7 +70,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="do not run the ceilings: continuous fusion with exact GPR distances (oracle_gpr) and "
                         "IMU+WE with the wheel reading the true speed (imu_we_exact_wheel; generated sequences only)")
     parser.add_argument("--no-model-based-reader", action="store_true",
-                        help="do not run the model-based reader (its Table I rows; the costliest stage of an evaluation)")
+                        help="do not run the model-based reader (its Table I rows; the costliest stage of an "
+                        "evaluation)")
     parser.add_argument("--final-trajectory", choices=("batch", "fixed_lag"), default=d.final_trajectory,
                         help="the trajectory Table II scores: the batch Levenberg-Marquardt solve of every factor of "
                         "the run, or the fixed-lag smoother's stitched history (default batch)")
