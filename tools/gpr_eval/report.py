@@ -540,7 +540,7 @@ def gain_line(doc: Mapping[str, Any]) -> str:
         return ""
     parts = []
     for group, row in gain.items():
-        pct = {m: "n/a" if row.get(m) is None else f"{100 * row[m] + 0.0:.0f} %".replace("-0 %", "0 %")
+        pct = {m: "n/a" if row.get(m) is None else f"{100 * row[m]:.0f} %".replace("-0 %", "0 %")
                for m in GPR_MODES}
         parts.append(f"{group} {pct['continuous']} / {pct['intermittent']}")
     wheel = overall.get("imu_we_exact_wheel")

@@ -46,6 +46,11 @@ class Estimate:
         ):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
+    @property
+    def position_sigma_m(self) -> np.ndarray:
+        """The position's standard deviation along odom x, y, z (3,) [m] (NaN without covariances)."""
+        return np.sqrt(np.maximum(np.diag(self.pose_cov_ros)[:3], 0.0))
+
 
 @dataclass(frozen=True)
 class UpdateStats:

@@ -220,7 +220,7 @@ class FusionNode(GprNode[FusionConfig]):
             self.counters.drop(ODOM_TOPIC, "stamp not increasing")
             return
         self.last_published_ns = estimate.t_ns
-        self.last_position_sigma_m = np.sqrt(np.maximum(np.diag(estimate.pose_cov_ros)[:3], 0.0))
+        self.last_position_sigma_m = estimate.position_sigma_m
         self.odom_pub.publish(self.odometry(estimate))
         self.counters.publish(ODOM_TOPIC)
         if self.tf_pub is not None:
