@@ -85,8 +85,8 @@ def window_bounds(sim, window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 def wheel_bias_pct(sequence) -> float:  # noqa: ANN001 - bag_convert.tables.CmuGprSequence
     """The wheel encoder's scale bias [%] over a sequence: its travelled distance over the total station's."""
-    from gpr_odom.config import LabelConfig
-    from gpr_odom.dataset import label_intervals
+    from gpr_training.odom.config import LabelConfig
+    from gpr_training.odom.dataset import label_intervals
 
     t = sequence.gpr.t_ns[::8]
     lab = label_intervals(sequence, t[:-1], t[1:], LabelConfig())

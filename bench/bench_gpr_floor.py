@@ -77,12 +77,12 @@ def main() -> int:
                         "echoes below which it counts as empty (default 1)")
     args = parser.parse_args()
 
-    from gpr_odom.dataset import load_pairs
     from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS
     from gpr_odom.inference import OdomEstimator
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name, simulate_to
     from gpr_sim.truth import truth_path
+    from gpr_training.odom.dataset import load_pairs
 
     rows: dict[str, list[np.ndarray]] = {}
     scale_floor: dict[str, list[float]] = {}

@@ -83,8 +83,8 @@ def _time_training_steps(threads: list[int], repeats: int, rows: int, window_tra
     import numpy as np
     import torch
 
-    from gpr_odom.config import TrainConfig
     from gpr_odom.model import GprOdomNet
+    from gpr_training.odom.config import TrainConfig
 
     batch = TrainConfig().batch_size
     rng = np.random.default_rng(1)

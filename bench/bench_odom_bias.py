@@ -84,13 +84,14 @@ def _with_overrides(base, items: list[str], flag: str):  # noqa: ANN001, ANN202 
 
 
 def train_with_extra(args: argparse.Namespace) -> Path:
-    from gpr_odom.config import LabelConfig, ModelConfig, TrainConfig
-    from gpr_odom.dataset import load_pairs
-    from gpr_odom.train import assemble, train_odomnet, validation_sequences
+    from gpr_odom.config import ModelConfig
     from gpr_odom.weights import save_weights
     from gpr_preproc.config import PreprocConfig
     from gpr_sim.benchmark import BenchmarkSequence, load_benchmark
     from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_training.odom.config import LabelConfig, TrainConfig
+    from gpr_training.odom.dataset import load_pairs
+    from gpr_training.odom.train import assemble, train_odomnet, validation_sequences
 
     folders = []
     for site in SITES:
@@ -129,9 +130,9 @@ def train_with_extra(args: argparse.Namespace) -> Path:
 
 def _span_step_m(prepared, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray) -> np.ndarray:  # noqa: ANN001
     """Mean track distance per k traces (N,) over each pair's whole span of k + W traces."""
-    from gpr_odom.config import LabelConfig
-    from gpr_odom.dataset import cumulative_arc_m
     from gpr_preproc.config import PreprocConfig
+    from gpr_training.odom.config import LabelConfig
+    from gpr_training.odom.dataset import cumulative_arc_m
 
     pcfg = PreprocConfig()
     steps = pcfg.window_traces / pcfg.pair_step_traces + 1
@@ -185,10 +186,10 @@ def roughness(windows: np.ndarray) -> np.ndarray:
 def load_test_split(data_dir: Path, threshold: float) -> list[TestSequence]:
     from gpr_eval.pipeline import ModelPaths, prepare_sequence
     from gpr_preproc.config import PreprocConfig
-    from gpr_saliency.labels import reflector_snr
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name
     from gpr_sim.truth import load_truth, truth_path
+    from gpr_training.saliency.labels import reflector_snr
 
     out = []
     for entry in load_benchmark().select(split="test"):

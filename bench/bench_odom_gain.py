@@ -4,7 +4,7 @@ Run (from the repository root; the benchmark's test split in ``--data-dir``):
 
     python bench/bench_odom_gain.py [--weights FILE] [--factors 0.7 1.4]
 
-Every test pair is cut again from its sequence's trace stream (`gpr_odom.dataset.SequencePairs.recut`, the
+Every test pair is cut again from its sequence's trace stream (`gpr_training.odom.dataset.SequencePairs.recut`, the
 training sampler's resampling, with its noise top-up), centred on the same place, with the traces resampled
 along the track by each speed factor: the same ground, seen ``factor`` times faster, its label the track
 distance between the resampled window stamps. Factor 1 reproduces the node's pair (checked). Per site it
@@ -40,11 +40,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="speed factors around 1 (default 0.7 1.4)")
     args = p.parse_args(argv)
 
-    from gpr_odom.dataset import load_pairs
     from gpr_odom.inference import OdomEstimator
     from gpr_preproc.config import PreprocConfig
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name
+    from gpr_training.odom.dataset import load_pairs
 
     folders = [args.data_dir / sequence_name(e.config()) for e in load_benchmark().select(split="test")]
     missing = [f for f in folders if not f.is_dir()]

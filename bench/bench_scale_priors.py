@@ -7,7 +7,7 @@ error b per run. How far it moves s is set by two priors (`FusionConfig`):
 
 - ``wheel_scale_prior_sigma``: the spread of the wheel's own scale error over runs. Measured here as
   the RMS over every training-split sequence of the wheel's per-sequence scale bias over its labelled
-  pairs (`gpr_odom.metrics`: the sum of its displacements over the sum of the total-station distances,
+  pairs (`gpr_training.odom.metrics`: the sum of its displacements over the sum of the total-station distances,
   less 1), which holds its radius error and its slips.
 - ``wheel_scale_gpr_bias_sigma``: the spread of GPR's per-sequence scale bias. Measured as the RMS
   over GPR-OdomNet's validation sequences (its manifest's ``validation_sequences``: whole sequences its
@@ -17,7 +17,7 @@ error b per run. How far it moves s is set by two priors (`FusionConfig`):
 
 With both equal, s settles halfway between the wheel and GPR (share sigma_s^2 / (sigma_s^2 + sigma_b^2)
 = 0.5): the mean of two independent scale errors of equal spread has 1/sqrt(2) of it.
-Labels come from the four CSVs alone (`gpr_odom.dataset`), so this runs on real CMU-GPR folders too
+Labels come from the four CSVs alone (`gpr_training.odom.dataset`), so this runs on real CMU-GPR folders too
 (``--data``: the folders whose wheel bias to measure).
 """
 
@@ -32,8 +32,8 @@ import numpy as np
 
 
 def scale_bias_pct(est_m: np.ndarray, true_m: np.ndarray, mask: np.ndarray) -> float:
-    """One sequence's scale bias [%] over the pairs ``mask`` (N,) (`gpr_odom.metrics`)."""
-    from gpr_odom.metrics import displacement_metrics
+    """One sequence's scale bias [%] over the pairs ``mask`` (N,) (`gpr_training.odom.metrics`)."""
+    from gpr_training.odom.metrics import displacement_metrics
 
     names = np.full(true_m.size, "run", dtype=object)
     return 100.0 * displacement_metrics(est_m, true_m, names, mask=mask).bias_by_sequence["run"]
@@ -58,13 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     from gpr_fusion.config import FusionConfig
-    from gpr_odom.dataset import find_sequence_folders, load_pairs
     from gpr_odom.inference import OdomEstimator
     from gpr_odom.velocity import direction_from_displacement
     from gpr_odom.weights import load_weights
     from gpr_saliency.inference import SaliencyGate
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_training.odom.dataset import find_sequence_folders, load_pairs
 
     if args.data:
         folders = find_sequence_folders(args.data)

@@ -150,3 +150,15 @@ def tiny_sequence(tmp_path: Path) -> Path:
     }
     name = f"{TINY_T0_NS // 10**9}-{TINY_T0_NS % 10**9}-nsh_b-cmu-gpr"
     return write_sequence(tables, tmp_path / "data", name=name)
+
+
+@pytest.fixture
+def one_torch_thread():
+    """One torch intra-op thread for the test: the networks of the tests are tiny, and on a busy 2-core machine a
+    second thread only waits (each small op's barrier can stall a scheduler time slice)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

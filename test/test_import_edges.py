@@ -1,31 +1,24 @@
-"""The packages' import graph, every import counted (inside functions too): runtime packages never import the tools,
+"""The packages' import graph, every import counted (inside functions too): runtime packages (what a node runs) never
+import the offline layer under tools/ (generator, bag conversion, training, graph launcher, evaluation, command line),
 gpr_saliency and gpr_odom never import each other, gpr_common imports no other package of the project, and no two
-packages import each other. The edges that break a rule today are listed, by file, in `KNOWN`; a new file that
-breaks one, or a new kind of edge, fails."""
+packages import each other. Every runtime package's package.xml declares what its modules import (ROS declares a
+Python package's dependencies there; its setup.py only needs setuptools)."""
 
 from __future__ import annotations
 
 import ast
+import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNTIME = ("gpr_common", "gpr_preproc", "gpr_saliency", "gpr_odom", "gpr_fusion")
-TOOLS = ("bag_convert", "gpr_sim", "gpr_eval", "gpr_loc")
-
-KNOWN = {
-    # the offline training and labelling code still lives in the runtime packages (to move to an offline layer)
-    ("src/gpr_odom/gpr_odom/dataset.py", "bag_convert"),
-    ("src/gpr_saliency/gpr_saliency/train.py", "gpr_odom"),
-    # the evaluation and the command line lean on each other
-    ("tools/gpr_eval/bench.py", "gpr_loc"),
-    ("tools/gpr_eval/online_check.py", "gpr_loc"),
-    ("tools/gpr_eval/pipeline.py", "gpr_loc"),
-    ("tools/gpr_loc/commands/bench.py", "gpr_eval"),
-    ("tools/gpr_loc/commands/evaluate.py", "gpr_eval"),
-}
-"""(file, imported package) edges that break a rule today."""
+TOOLS = ("bag_convert", "gpr_sim", "gpr_training", "gpr_graph", "gpr_eval", "gpr_loc")
+ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "torch": "python3-torch", "yaml": "python3-yaml",
+               "pywt": "python3-pywt", "gtsam": "python3-gtsam"}
+"""The rosdep key of each third-party Python package a runtime package may import."""
 
 
 def package_of(path: Path, root: Path) -> str | None:
@@ -38,6 +31,17 @@ def package_of(path: Path, root: Path) -> str | None:
     return None
 
 
+def imported_names(path: Path) -> set[str]:
+    """The top-level names of every absolute import in a source file."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module.split(".")[0])
+    return out
+
+
 def import_edges(root: Path) -> set[tuple[str, str, str]]:
     """Every (file relative to root, its package, imported project package) of the tree's source files."""
     files = [p for base in ("src", "tools") for p in sorted((root / base).rglob("*.py"))]
@@ -47,13 +51,8 @@ def import_edges(root: Path) -> set[tuple[str, str, str]]:
         own = package_of(path, root)
         if own is None:
             continue
-        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
-                [node.module] if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 else [])
-            for name in names:
-                top = name.split(".")[0]
-                if top in packages and top != own:
-                    out.add((path.relative_to(root).as_posix(), own, top))
+        for top in imported_names(path) & packages - {own}:
+            out.add((path.relative_to(root).as_posix(), own, top))
     return out
 
 
@@ -73,12 +72,18 @@ def broken_rules(edges: set[tuple[str, str, str]]) -> dict[tuple[str, str], str]
     return out
 
 
-def test_no_import_edge_breaks_a_rule_beyond_the_known_ones():
+def test_no_import_edge_breaks_a_rule():
     broken = broken_rules(import_edges(ROOT))
-    new = {edge: why for edge, why in broken.items() if edge not in KNOWN}
-    assert not new, "\n".join(f"{file} -> {pkg}: {why}" for (file, pkg), why in sorted(new.items()))
-    gone = KNOWN - set(broken)
-    assert not gone, f"fixed, take them off KNOWN: {sorted(gone)}"
+    assert not broken, "\n".join(f"{file} -> {pkg}: {why}" for (file, pkg), why in sorted(broken.items()))
+
+
+@pytest.mark.parametrize("package", RUNTIME)
+def test_a_runtime_package_xml_declares_every_package_its_modules_import(package):
+    xml = ET.parse(ROOT / "src" / package / "package.xml").getroot()
+    declared = {e.text for tag in ("depend", "exec_depend") for e in xml.iter(tag)}
+    imported = set().union(*map(imported_names, (ROOT / "src" / package / package).rglob("*.py")))
+    needed = {ROSDEP_KEYS.get(name, name) for name in imported - set(sys.stdlib_module_names) - {package}}
+    assert needed <= declared, f"src/{package}/package.xml does not declare {sorted(needed - declared)}"
 
 
 @pytest.mark.parametrize(("file", "text", "why"), [

@@ -9,7 +9,6 @@
 
   <exec_depend>gpr_common</exec_depend>
   <exec_depend>gpr_msgs</exec_depend>
-  <exec_depend>gpr_odom</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>

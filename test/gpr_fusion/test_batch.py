@@ -49,7 +49,7 @@ def test_inside_the_window_the_fixed_lag_smoother_agrees_with_the_batch_solve_of
     assert batch.failure == "" and batch.error_final <= batch.error_initial
     history = estimator.history()
     assert np.array_equal(batch.history.t_ns, history.t_ns)  # every keyframe, none lost
-    window = np.isin(history.t_ns, [t for t, _, _ in estimator._window])  # noqa: SLF001 - the test looks inside
+    window = np.isin(history.t_ns, estimator.window_stamps_ns)
     assert window.sum() >= 60
     dp = np.linalg.norm(batch.history.p_odom_m[window] - history.p_odom_m[window], axis=1)
     yaw = [gtsam.Rot3.Quaternion(q[3], *q[:3]).yaw() for q in history.quat_xyzw[window]]

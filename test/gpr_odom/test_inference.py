@@ -54,8 +54,8 @@ def test_an_unknown_site_is_a_weights_error_naming_the_file(tiny_weights):
 @pytest.fixture(scope="module")
 def held_out_pairs():
     """A 40 s nsh_h sequence from a seed no benchmark split uses, preprocessed and cut into pairs."""
-    from gpr_odom.dataset import pairs_from_sequence
     from gpr_sim import SimConfig, simulate
+    from gpr_training.odom.dataset import pairs_from_sequence
 
     return pairs_from_sequence(simulate(SimConfig(site="nsh_h", seed=4242, duration_s=40.0)).sequence)
 

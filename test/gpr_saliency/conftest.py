@@ -14,12 +14,8 @@ from gpr_saliency.weights import save_weights
 
 
 @pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Every test on one torch thread: on a shared 2-core machine a second one slows these tiny models."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+def _single_torch_thread(one_torch_thread):
+    """Every test of this folder on one torch thread (see `one_torch_thread`)."""
 
 
 @pytest.fixture

@@ -26,7 +26,7 @@ def test_at_5x_every_subscriber_receives_every_message_and_the_recorder_keeps_ev
     from rosbags.highlevel import AnyReader
 
     from gpr_eval.bench import online_benchmark
-    from gpr_loc.online import RECORD
+    from gpr_graph.online import RECORD
 
     seq = simulate_to(tmp_path / "data", SimConfig(site="nsh_h", seed=905, duration_s=DURATION_S))
     bag = tmp_path / "bag"

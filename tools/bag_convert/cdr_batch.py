@@ -2,8 +2,9 @@
 
 Sensor logs turn into long runs of messages whose layout never changes: the same frame id, the
 same array lengths, only the numbers differ. For such a run the byte offset of every field is
-the same in every message, so the whole run is one (N, size) byte array filled column by column
--- about a hundred times faster than building and serializing message objects one by one.
+the same in every message, so the whole run is one (N, size) byte array filled column by column,
+far faster than building and serializing message objects one by one (see docs/DESIGN.md,
+section 4.2).
 `serialize_batch` is checked against rosbags' `serialize_cdr`, byte for byte, in the tests.
 
 Layout rules (OMG CDR, little endian, as rosbags and rclpy write it): a 4-byte encapsulation

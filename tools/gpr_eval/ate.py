@@ -25,8 +25,8 @@ from evo.core import metrics
 from evo.core.trajectory import PosePath3D
 
 from gpr_eval.errors import TrajectoryError
-from gpr_odom.config import LabelConfig
-from gpr_odom.dataset import track_distance_m
+from gpr_training.odom.config import LabelConfig
+from gpr_training.odom.dataset import track_distance_m
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,7 +146,7 @@ def track_length_m(gt_t_ns: np.ndarray, gt_p_m: np.ndarray, *, smooth_s: float =
     """Length [m] of a ground-truth track ``(G,)``, ``(G, 3)``.
 
     Where samples are at most ``max_gap_s`` apart: the arc length of the Gaussian local-linear
-    smoothed track (`gpr_odom.dataset.track_distance_m`, sigma ``smooth_s``: the mm-level
+    smoothed track (`gpr_training.odom.dataset.track_distance_m`, sigma ``smooth_s``: the mm-level
     noise of a standing prism adds nothing); across a longer gap (line of sight lost): the
     straight line between the samples on either side.
     """

@@ -4,7 +4,7 @@ Offline: the folders are evaluated in ``jobs`` worker processes (`gpr_eval.batch
 real-time factor in total is data seconds / wall seconds, per stage data seconds / the
 stage's seconds summed over the sequences (each worker times its own stages).
 
-Online: one bag is replayed through the launched graph (`gpr_loc.online.run_online`) with two
+Online: one bag is replayed through the launched graph (`gpr_graph.online.run_online`) with two
 observers beside it:
 
 - the probe node (`gpr_eval.ros.probe`): arrival times of IMU messages and /odometry, hence
@@ -157,7 +157,7 @@ def online_benchmark(
     bag: Path, params: Path, work_dir: Path, *, rate: float, duration_s: float
 ) -> dict[str, Any]:
     """One replay of ``bag`` at ``rate`` through the graph with the probe and the CPU sampler."""
-    from gpr_loc.online import run_online
+    from gpr_graph.online import run_online
 
     work_dir = Path(work_dir)
     if work_dir.exists():

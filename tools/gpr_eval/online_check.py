@@ -3,7 +3,7 @@
 For each mode the graph gets a parameters file made from the same configs the offline pipeline
 used (`graph_params`): the site's preprocessing preset, the gate variant, the odom node's site
 and ``gate`` (true only for intermittent fusion), the fusion node's ``use_gpr`` (false for
-IMU+WE). `gpr_loc.online.run_online` replays the bag (every node its own process) and records
+IMU+WE). `gpr_graph.online.run_online` replays the bag (every node its own process) and records
 /odometry; its ATE is computed exactly as the offline one, on the published trajectory, and
 set beside the offline published trajectory's ATE (``ate_m_offline``; the offline final
 one is ``ate_m_offline_final``).
@@ -42,8 +42,8 @@ def graph_params(config: PipelineConfig, site: str, mode: str, paths: ModelPaths
 
 
 def write_graph_params(path: Path, config: PipelineConfig, site: str, mode: str, paths: ModelPaths) -> Path:
-    """`graph_params` as a ROS 2 ``--params-file`` YAML (checked by `gpr_loc.params.load_params_file`)."""
-    from gpr_loc.params import load_params_file
+    """`graph_params` as a ROS 2 ``--params-file`` YAML (checked by `gpr_graph.params.load_params_file`)."""
+    from gpr_graph.params import load_params_file
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -66,7 +66,7 @@ def online_check(
     """Run the modes of one evaluated sequence through the graph; one ``online`` entry per mode."""
     from bag_convert.convert import convert_sequence
     from bag_convert.tum import topic_poses
-    from gpr_loc.online import run_online
+    from gpr_graph.online import run_online
 
     work_dir = Path(work_dir)
     bag = work_dir / f"{offline.name}_bag"

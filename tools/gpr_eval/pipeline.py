@@ -45,11 +45,12 @@ from gpr_eval.errors import EvalError, ModelsError
 from gpr_eval.feed import FusionRun, SensorStreams, run_fusion
 from gpr_eval.pairs import PairTable, emission_stamps, observations, online_directions, oracle_pairs
 from gpr_fusion import FusionConfig
-from gpr_odom.config import LabelConfig, OdomConfig
-from gpr_odom.dataset import label_intervals
+from gpr_odom.config import OdomConfig
 from gpr_preproc import BScanPair, PreprocConfig, make_pairs
 from gpr_preproc.traces import check_sequence
 from gpr_saliency.config import SaliencyConfig
+from gpr_training.odom.config import LabelConfig
+from gpr_training.odom.dataset import label_intervals
 
 
 @dataclass(frozen=True)
@@ -90,8 +91,8 @@ class PipelineConfig:
 
     @classmethod
     def from_params_file(cls, path: Path, eval_cfg: EvalConfig | None = None) -> PipelineConfig:
-        """The node configs of a graph parameters file (`gpr_loc.params.load_params_file`)."""
-        from gpr_loc.params import load_params_file
+        """The node configs of a graph parameters file (`gpr_graph.params.load_params_file`)."""
+        from gpr_graph.params import load_params_file
 
         configs = load_params_file(path)
         preproc = configs.get("gpr_preproc")

@@ -174,8 +174,8 @@ def _pooled(results: Sequence) -> dict[str, np.ndarray]:
 
 def displacement_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int | None]]]:  # noqa: ANN001
     """Table I per site and overall (see the module doc); GPR columns only where the weights exist."""
-    from gpr_odom.metrics import displacement_metrics
-    from gpr_saliency.evaluation import table_one
+    from gpr_training.odom.metrics import displacement_metrics
+    from gpr_training.saliency.evaluation import table_one
 
     if not results:
         return {}
@@ -287,7 +287,7 @@ def nees_line(doc: Mapping[str, Any]) -> str:
 def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, float | None]]:  # noqa: ANN001
     """Mean |per-sequence scale bias| [%] per site and overall: GPR and the wheel encoder, each on the salient
     pairs and on all pairs."""
-    from gpr_odom.metrics import displacement_metrics
+    from gpr_training.odom.metrics import displacement_metrics
 
     if not results:
         return {}
@@ -312,11 +312,11 @@ def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dic
 
 def classifier_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int | None]]]:  # noqa: ANN001
     """Each gate's precision and recall per site and overall against the test pairs' labels
-    (`gpr_saliency.labels.odom_error_labels` with the default `max_error_m`, on the odometry model
+    (`gpr_training.saliency.labels.odom_error_labels` with the default `max_error_m`, on the odometry model
     evaluated here): ``{gate: {group: {"precision", "recall", "n_pairs", "salient_fraction"}}}``."""
-    from gpr_saliency.config import SaliencyLabelConfig
-    from gpr_saliency.evaluation import classifier_scores
-    from gpr_saliency.labels import odom_error_labels
+    from gpr_training.saliency.config import SaliencyLabelConfig
+    from gpr_training.saliency.evaluation import classifier_scores
+    from gpr_training.saliency.labels import odom_error_labels
 
     if not results:
         return {}

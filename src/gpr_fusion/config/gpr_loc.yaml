@@ -211,11 +211,11 @@ gpr_fusion:
     wheel_lateral_sigma_mps: 0.05
     # non-holonomic sigma of the vertical body velocity [m/s]; range 1e-06..10.0; default 0.05
     wheel_vertical_sigma_mps: 0.05
-    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's (3-5 %) is not (README, Fusion); default false
+    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's is not (see docs/DESIGN.md, section 4.7); default false
     wheel_scale_state: false
-    # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (bench/bench_scale_priors.py measures 0.031 on the training split); range 1e-06..1.0; default 0.03
+    # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (bench/bench_scale_priors.py measures it on the training split; see docs/DESIGN.md, section 4.7); range 1e-06..1.0; default 0.03
     wheel_scale_prior_sigma: 0.03
-    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; bench/bench_scale_priors.py measures 0.031 on GPR-OdomNet's validation sequences): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.03
+    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; bench/bench_scale_priors.py measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.03
     wheel_scale_gpr_bias_sigma: 0.03
     # random-walk density of the wheel scale s [1/sqrt(s)]; range 0.0..1.0; default 0.0001
     wheel_scale_random_walk: 0.0001

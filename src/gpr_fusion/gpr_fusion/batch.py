@@ -80,10 +80,10 @@ def levenberg_marquardt(
 
     Why not `gtsam.LevenbergMarquardtOptimizer` itself: it holds its values in C++, and pybind
     hands every `gtsam.CustomFactor` callback a copy of the whole `Values`, so one
-    linearization of a run costs O(keyframes²) (3.68 s for one iteration over a 180 s run,
-    1761 keyframes, against 0.21 s here: bench/bench_batch.py); a Python-owned `Values` is
-    passed by reference. Both reach the same optimum (tested). Linear steps are solved by
-    multifrontal QR, as the smoother does.
+    linearization of a run costs O(keyframes²) (bench/bench_batch.py times one iteration of
+    each; see docs/DESIGN.md, section 4.8); a Python-owned `Values` is passed by reference.
+    Both reach the same optimum (tested). Linear steps are solved by multifrontal QR, as the
+    smoother does.
     """
     values = gtsam.Values(initial)
     ordering = factors.orderingCOLAMD()

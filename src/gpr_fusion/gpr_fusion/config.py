@@ -146,17 +146,18 @@ class FusionConfig(Config):
         False, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
         "use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a "
         "GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's "
-        "(3-5 %) is not (README, Fusion)",
+        "is not (see docs/DESIGN.md, section 4.7)",
     )
     wheel_scale_prior_sigma: float = param(
         0.03, "prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs "
-        "(bench/bench_scale_priors.py measures 0.031 on the training split)", lo=1e-6, hi=1.0,
+        "(bench/bench_scale_priors.py measures it on the training split; see docs/DESIGN.md, section 4.7)",
+        lo=1e-6, hi=1.0,
     )
     wheel_scale_gpr_bias_sigma: float = param(
         0.03, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; "
-        "bench/bench_scale_priors.py measures 0.031 on GPR-OdomNet's validation sequences): however many GPR "
-        "speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the "
-        "defaults); 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
+        "bench/bench_scale_priors.py measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, "
+        "section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of "
+        "the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
     )
     wheel_scale_random_walk: float = param(
         1e-4, "random-walk density of the wheel scale s", unit="1/sqrt(s)", lo=0.0, hi=1.0

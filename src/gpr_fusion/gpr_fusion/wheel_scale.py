@@ -19,7 +19,8 @@ history of `history_s`.
 Chosen over a scale variable in the factor graph (tried: one per keyframe, per block, per minute,
 each wheel factor constraining forward = S x wheel speed): that variable, shared by the wheel
 factors of the whole window, made the fixed-lag smoother re-eliminate the window about once per
-lag (3-minute bench_fusion run: p99 update 22-43 ms instead of 4 ms).
+lag, which bench/bench_fusion.py showed as a p99 update time several times the target (see
+docs/DESIGN.md, section 4.8).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
     ros2 launch gpr_fusion gpr_loc.launch.py [params:=FILE] [use_sim_time:=true]
 
-It starts the same nodes as `gpr-loc launch` (tools/gpr_loc/graph.py; a test checks the two
+It starts the same nodes as `gpr-loc launch` (tools/gpr_graph/graph.py; a test checks the two
 lists agree). Not runnable on machines without the `launch` packages (none on PyPI), so it is
 untested here.
 """
@@ -15,7 +15,7 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-# (package, executable, node name) -- keep in step with tools/gpr_loc/graph.py
+# (package, executable, node name) -- keep in step with tools/gpr_graph/graph.py
 NODES = [
     ("gpr_preproc", "gpr_preproc_node", "gpr_preproc"),
     ("gpr_saliency", "gpr_saliency_node", "gpr_saliency"),

@@ -8,12 +8,8 @@ class OdomError(GprLocError):
 
 
 class OdomInputError(OdomError, ValueError):
-    """Arrays handed to the model, the estimator or a metric have the wrong shape, type or values."""
+    """Arrays handed to the model or the estimator have the wrong shape, type or values."""
 
 
 class WeightsError(OdomError):
     """A weights file or its manifest is missing, corrupt or does not match the model."""
-
-
-class DatasetError(OdomError):
-    """A sequence folder cannot be turned into labelled pairs (no ground truth, too short, ...)."""

@@ -6,8 +6,8 @@ utilities, and the site presets ``a`` [1/sample], ``b`` [-] and ``thresh`` [samp
 The presets mean the same gain at the same depth only with the utilities' origin as well
 (``zero_time_pick: first_negative``, ``zero_time_sample: 0``: the mean trace's first negative
 air-wave lobe at row 0). With the defaults (the first positive lobe at sample 10) that lobe sits
-at sample 14-15 on the generated sites, so a given depth gets the gain of a sample index 14-15
-higher (on nsh_b 2.6-3.6 times the utilities' gain at their samples 10-60).
+some samples after row 0, so a given depth gets the gain of a higher sample index, hence more
+gain than the utilities give it (see docs/DESIGN.md, section 4.3).
 """
 
 from __future__ import annotations

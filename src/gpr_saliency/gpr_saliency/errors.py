@@ -10,12 +10,8 @@ class SaliencyError(GprLocError):
 
 
 class SaliencyInputError(SaliencyError, ValueError):
-    """Arrays handed to the model, the gate, the labels or a metric have the wrong shape, type or values."""
+    """Arrays handed to the model or the gate have the wrong shape, type or values."""
 
 
 class SaliencyWeightsError(SaliencyError):
     """A weights file or its manifest is missing, corrupt or does not match the model."""
-
-
-class LabelError(SaliencyError):
-    """Labels cannot be computed (no odometry predictions, no truth sidecar, too few pairs, ...)."""

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from gpr_graph.graph import GRAPH
 from gpr_loc.docs import render_parameter_tables, update_readme
-from gpr_loc.graph import GRAPH
 
 README = Path(__file__).resolve().parents[3] / "README.md"
 

@@ -65,7 +65,7 @@ def _default_folders(args: argparse.Namespace) -> list[Path]:
 def _offline(args: argparse.Namespace) -> dict:
     from gpr_eval.bench import offline_benchmark
     from gpr_eval.pipeline import ModelPaths, PipelineConfig
-    from gpr_odom.dataset import find_sequence_folders
+    from gpr_training.odom.dataset import find_sequence_folders
 
     folders = find_sequence_folders(args.sequences) if args.sequences else _default_folders(args)
     res = offline_benchmark(folders, PipelineConfig(), ModelPaths(), jobs=args.jobs, progress=not args.no_progress)

@@ -129,8 +129,8 @@ def main(args: argparse.Namespace) -> int:
     from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import ModelPaths, PipelineConfig
     from gpr_eval.trajectories import write_sequence
-    from gpr_odom.dataset import find_sequence_folders
     from gpr_sim.truth import truth_path
+    from gpr_training.odom.dataset import find_sequence_folders
 
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs}: must be at least 1")

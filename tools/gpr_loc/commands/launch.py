@@ -7,9 +7,9 @@ import time
 from pathlib import Path
 
 from gpr_common.errors import ConfigError
-from gpr_loc.graph import BY_NAME, GRAPH, default_params_file
-from gpr_loc.launcher import Launcher, LaunchOptions, install_stop_handlers
-from gpr_loc.params import launch_section, load_params_file, node_sections_yaml, render_params_yaml
+from gpr_graph.graph import BY_NAME, GRAPH, default_params_file
+from gpr_graph.launcher import Launcher, LaunchOptions, install_stop_handlers
+from gpr_graph.params import launch_section, load_params_file, node_sections_yaml, render_params_yaml
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

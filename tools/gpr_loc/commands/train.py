@@ -58,7 +58,8 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _odom_arguments(p: argparse.ArgumentParser) -> None:
-    from gpr_odom.config import ARCHITECTURES, LOSSES, ModelConfig, TrainConfig
+    from gpr_odom.config import ARCHITECTURES, ModelConfig
+    from gpr_training.odom.config import LOSSES, TrainConfig
 
     d = TrainConfig()
     p.add_argument("--architecture", choices=ARCHITECTURES, default=ModelConfig().architecture,
@@ -113,7 +114,7 @@ def preproc_overrides(path: Path | None) -> dict:
     """The gpr_preproc fields a parameters file sets to other than their defaults (empty without a file)."""
     if path is None:
         return {}
-    from gpr_loc.params import load_params_file
+    from gpr_graph.params import load_params_file
     from gpr_preproc.config import PreprocConfig
 
     section = load_params_file(path).get("gpr_preproc")
@@ -159,15 +160,16 @@ def _refuse_stale(folder: Path, duration_s: float) -> None:
 
 def _main_odom(args: argparse.Namespace) -> int:
     from gpr_common.errors import ConfigError
-    from gpr_odom.config import SITES, LabelConfig, ModelConfig, TrainConfig
+    from gpr_odom.config import SITES, ModelConfig
+    from gpr_training.odom.config import LabelConfig, TrainConfig
 
     if args.sites is not None and set(args.sites) - set(SITES):
         unknown = ", ".join(sorted(set(args.sites) - set(SITES)))
         raise ConfigError(f"--sites: unknown {unknown} (known: {', '.join(SITES)})")
-    from gpr_odom.dataset import find_sequence_folders, load_pairs
-    from gpr_odom.train import assemble, train_odomnet, validation_sequences
     from gpr_odom.weights import save_weights, shipped_weights_path
     from gpr_preproc.config import PreprocConfig
+    from gpr_training.odom.dataset import find_sequence_folders, load_pairs
+    from gpr_training.odom.train import assemble, train_odomnet, validation_sequences
 
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,

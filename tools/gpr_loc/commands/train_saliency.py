@@ -5,7 +5,7 @@
 
 Training reads the benchmark's training split (generated into --data-dir when missing) or the
 CMU-GPR folders of --data, labels the pairs by the odometry model's error on pairs it did not
-train on (`gpr_saliency.labels`), trains every variant, chooses each one's decision threshold
+train on (`gpr_training.saliency.labels`), trains every variant, chooses each one's decision threshold
 on the validation sequences and writes ``VARIANT.pt`` + ``VARIANT.json`` (+ ``.log.jsonl``),
 by default the shipped weights in src/gpr_saliency/gpr_saliency/weights/.
 
@@ -30,7 +30,8 @@ DEFAULT_DATA_DIR = Path("data/benchmark")
 
 def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
     from gpr_loc.commands.train import add_params_argument
-    from gpr_saliency.config import VARIANTS, SaliencyLabelConfig, SaliencyTrainConfig
+    from gpr_saliency.config import VARIANTS
+    from gpr_training.saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
 
     d, lab = SaliencyTrainConfig(), SaliencyLabelConfig()
     add_params_argument(p)
@@ -142,7 +143,7 @@ def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
 
 def split_folders(args: argparse.Namespace, split: str) -> tuple[list[Path], dict[str, list[int]] | None]:
     """The sequence folders of --data, or of the benchmark's ``split`` (generating missing ones)."""
-    from gpr_odom.dataset import find_sequence_folders
+    from gpr_training.odom.dataset import find_sequence_folders
 
     if args.data:
         return find_sequence_folders(args.data), None
@@ -164,8 +165,8 @@ def split_folders(args: argparse.Namespace, split: str) -> tuple[list[Path], dic
 def reflector_labels(folders: list[Path], pairs: list, *, min_snr: float) -> list[np.ndarray] | None:
     """The comparison rule's labels (one (N,) bool array per sequence), or None when a folder has no truth
     sidecar (real data)."""
-    from gpr_saliency.labels import reflector_energy_labels, reflector_snr
     from gpr_sim.truth import load_truth, truth_path
+    from gpr_training.saliency.labels import reflector_energy_labels, reflector_snr
 
     if not all(truth_path(f).is_file() for f in folders):
         return None
@@ -186,7 +187,7 @@ def reflector_labels(folders: list[Path], pairs: list, *, min_snr: float) -> lis
 
 
 def save_estimates(path: Path, pairs: list, est: list, source: dict) -> None:
-    """The label source's `gpr_saliency.train.PairEstimates`, (F, N) arrays per sequence by name, and its
+    """The label source's `gpr_training.saliency.train.PairEstimates`, (F, N) arrays per sequence by name, and its
     description (which names the speed factors)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {}
@@ -202,8 +203,8 @@ def load_estimates(
     or None (file absent). A file for other sequences, another source, other factors or other pair
     counts is a LabelError.
     """
-    from gpr_saliency.errors import LabelError
-    from gpr_saliency.train import PairEstimates
+    from gpr_training.errors import LabelError
+    from gpr_training.saliency.train import PairEstimates
 
     if not path.is_file():
         return None
@@ -252,18 +253,19 @@ def _weights_path(args: argparse.Namespace, variant: str) -> Path:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from gpr_odom.config import TrainConfig as OdomTrainConfig
-    from gpr_odom.dataset import load_pairs
-    from gpr_saliency.config import HvsModelConfig, SaliencyLabelConfig, SaliencyTrainConfig
-    from gpr_saliency.labels import class_balance
-    from gpr_saliency.train import (
+    from gpr_saliency.config import HvsModelConfig
+    from gpr_saliency.weights import save_weights
+    from gpr_training.odom.config import TrainConfig as OdomTrainConfig
+    from gpr_training.odom.dataset import load_pairs
+    from gpr_training.saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
+    from gpr_training.saliency.labels import class_balance
+    from gpr_training.saliency.train import (
         build_set,
         choose_threshold,
         crossfit_estimates,
         held_out_estimates,
         train_hvsnet,
     )
-    from gpr_saliency.weights import save_weights
 
     tcfg = SaliencyTrainConfig(
         labels=args.labels,
@@ -396,19 +398,19 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from gpr_odom.dataset import load_pairs
     from gpr_odom.inference import OdomEstimator
     from gpr_odom.velocity import direction_from_displacement
-    from gpr_saliency.config import SaliencyLabelConfig
-    from gpr_saliency.evaluation import (
+    from gpr_saliency.inference import SaliencyGate
+    from gpr_saliency.weights import read_manifest
+    from gpr_training.odom.dataset import load_pairs
+    from gpr_training.saliency.config import SaliencyLabelConfig
+    from gpr_training.saliency.evaluation import (
         classifier_scores,
         format_classifier_scores,
         format_table_one,
         table_one,
     )
-    from gpr_saliency.inference import SaliencyGate
-    from gpr_saliency.labels import class_balance, odom_error_labels
-    from gpr_saliency.weights import read_manifest
+    from gpr_training.saliency.labels import class_balance, odom_error_labels
 
     t0 = time.monotonic()
     from gpr_loc.commands.train import preproc_overrides
@@ -428,7 +430,7 @@ def _report(args: argparse.Namespace) -> int:
         prev = sp.windows[sp.prev_idx].astype(np.float32)
         curr = sp.windows[sp.curr_idx].astype(np.float32)
         dist_m, _ = odom.estimate_batch(prev, curr)
-        # the network's unsigned distance with the wheel encoder's sign, as gpr_odom.metrics compares it
+        # the network's unsigned distance with the wheel encoder's sign, as gpr_training.odom.metrics compares it
         est.append(direction_from_displacement(np.nan_to_num(sp.labels.wheel_m)) * dist_m)
         true.append(sp.labels.dist_m)
         valid.append(sp.labels.valid)

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gpr_saliency.errors import SaliencyInputError
-from gpr_saliency.evaluation import (
+from gpr_training.errors import TrainingInputError
+from gpr_training.saliency.evaluation import (
     classifier_scores,
     format_classifier_scores,
     format_table_one,
@@ -38,11 +38,11 @@ def test_table_one_gives_the_rmse_of_all_and_of_each_gates_kept_pairs_per_site_a
 
 
 def test_table_one_refuses_unlabelled_pairs_inside_the_mask_and_a_gate_named_all():
-    with pytest.raises(SaliencyInputError, match="non-finite"):
+    with pytest.raises(TrainingInputError, match="non-finite"):
         table_one(EST, TRUE, SITE, {})
-    with pytest.raises(SaliencyInputError, match="'all'"):
+    with pytest.raises(TrainingInputError, match="'all'"):
         table_one(EST, TRUE, SITE, {"all": MASK}, mask=MASK)
-    with pytest.raises(SaliencyInputError, match=r"expected shape \(6,\)"):
+    with pytest.raises(TrainingInputError, match=r"expected shape \(6,\)"):
         table_one(EST, TRUE, SITE, {"hvs": MASK[:3]}, mask=MASK)
 
 

@@ -13,7 +13,7 @@ import yaml
 
 from gpr_common.config import Config
 from gpr_common.errors import ConfigError
-from gpr_loc.graph import BY_NAME, GRAPH, NodeSpec
+from gpr_graph.graph import BY_NAME, GRAPH, NodeSpec
 
 #: Parameters rclpy itself understands; allowed in every node's section.
 ROS_PARAMETERS = ("use_sim_time", "diagnostics_period_s", "max_stamp_future_s", "diagnostics_window_s",

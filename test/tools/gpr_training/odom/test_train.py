@@ -11,10 +11,11 @@ import pytest
 import torch
 
 from gpr_common.errors import ConfigError
-from gpr_odom.config import SITES, ModelConfig, TrainConfig
-from gpr_odom.dataset import pairs_from_sequence
-from gpr_odom.errors import DatasetError
-from gpr_odom.train import (
+from gpr_odom.config import SITES, ModelConfig
+from gpr_training.errors import DatasetError
+from gpr_training.odom.config import TrainConfig
+from gpr_training.odom.dataset import pairs_from_sequence
+from gpr_training.odom.train import (
     ROW_NOISE_FLOOR,
     assemble,
     beta_nll,

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from gpr_loc.graph import GRAPH
+from gpr_graph.graph import GRAPH
 
 pytestmark = pytest.mark.ros
 
@@ -77,7 +77,7 @@ def test_a_remap_in_the_params_file_renames_the_topic_for_the_nodes_the_launcher
 
 
 def test_respawn_waits_longer_after_each_quick_exit_in_a_row():
-    from gpr_loc.launcher import RESPAWN_MAX_DELAY_S, respawn_delay_s
+    from gpr_graph.launcher import RESPAWN_MAX_DELAY_S, respawn_delay_s
 
     assert respawn_delay_s(0) == 0.0  # it had run for a while: at once
     assert [respawn_delay_s(n) for n in (1, 2, 3)] == [0.5, 1.0, 2.0]

@@ -7,8 +7,8 @@ import pytest
 
 from gpr_preproc.bscan import make_pairs
 from gpr_preproc.config import PreprocConfig
-from gpr_saliency.errors import LabelError, SaliencyInputError
-from gpr_saliency.labels import (
+from gpr_training.errors import LabelError, TrainingInputError
+from gpr_training.saliency.labels import (
     class_balance,
     fold_of_sequences,
     odom_error_labels,
@@ -36,9 +36,9 @@ def test_pairs_outside_the_valid_mask_are_neither_salient_nor_given_an_error():
 
 
 def test_a_valid_pair_without_an_estimate_and_mismatched_arrays_are_errors():
-    with pytest.raises(SaliencyInputError, match="non-finite"):
+    with pytest.raises(TrainingInputError, match="non-finite"):
         odom_error_labels(np.array([np.nan]), np.array([0.2]), np.array([True]), max_error_m=0.02)
-    with pytest.raises(SaliencyInputError, match=r"expected shape \(2,\)"):
+    with pytest.raises(TrainingInputError, match=r"expected shape \(2,\)"):
         odom_error_labels(np.zeros(3), np.zeros(2), max_error_m=0.02)
 
 
@@ -49,7 +49,7 @@ def test_with_speed_factors_every_row_must_be_within_its_factor_times_the_tolera
     # pair 1 reads its prior at 1.3x (6 cm off, beyond 2.6 cm); pair 2 is 1 cm off at 0.8x (within 1.6 cm)
     assert salient.tolist() == [True, False, True]
     np.testing.assert_allclose(error, 0.0, atol=1e-12)
-    with pytest.raises(SaliencyInputError, match="need 3 factors"):
+    with pytest.raises(TrainingInputError, match="need 3 factors"):
         odom_error_labels(est, true, max_error_m=0.02)
 
 

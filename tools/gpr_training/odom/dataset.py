@@ -38,8 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gpr_odom.config import LabelConfig
-from gpr_odom.errors import DatasetError
+from gpr_training.errors import DatasetError
+from gpr_training.odom.config import LabelConfig
 
 FOLDER_SUFFIX = "-cmu-gpr"
 _CHUNK = 512

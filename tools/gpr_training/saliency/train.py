@@ -1,9 +1,9 @@
 """Training HVS-Net and its ablations on computed labels; the decision threshold for the downstream goal.
 
-1. Odometry estimates on pairs the odometry model did not train on (`gpr_saliency.labels`):
+1. Odometry estimates on pairs the odometry model did not train on (`gpr_training.saliency.labels`):
    `held_out_estimates` (the shipped model on its own validation pairs: the same split as
-   `gpr_odom.train.assemble`, read from its manifest) or `crossfit_estimates` (K odometry
-   models trained with `gpr_odom.train.train_odomnet`, each predicting the fold it left out).
+   `gpr_training.odom.train.assemble`, read from its manifest) or `crossfit_estimates` (K odometry
+   models trained with `gpr_training.odom.train.train_odomnet`, each predicting the fold it left out).
 2. `build_set`: the labelled pairs of every sequence, split by sequence: the last
    ``val_sequences_per_site`` sequences of every site (by name, i.e. by seed) are validation
    sequences, so validation measures the gate on ground it has never seen.
@@ -31,18 +31,19 @@ from typing import Any
 import numpy as np
 import torch
 
-from gpr_odom.epochs import EpochRun
-from gpr_odom.train import pair_batch, pick_device
-from gpr_saliency.config import HvsModelConfig, SaliencyLabelConfig, SaliencyTrainConfig
-from gpr_saliency.errors import LabelError
-from gpr_saliency.labels import class_balance, fold_of_sequences, odom_error_labels
+from gpr_saliency.config import HvsModelConfig
 from gpr_saliency.model import HvsNet, parameter_count
+from gpr_training.epochs import EpochRun
+from gpr_training.errors import LabelError
+from gpr_training.odom.train import pair_batch, pick_device
+from gpr_training.saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
+from gpr_training.saliency.labels import class_balance, fold_of_sequences, odom_error_labels
 
 # --- odometry estimates on pairs the odometry model did not train on -----------------------------------
 
 
 def odom_validation_mask(n_pairs: int, *, val_fraction: float) -> np.ndarray:
-    """(n_pairs,) bool: the pairs of one sequence `gpr_odom.train.assemble` holds out for validation."""
+    """(n_pairs,) bool: the pairs of one sequence `gpr_training.odom.train.assemble` holds out for validation."""
     n_val = max(1, int(round(val_fraction * n_pairs)))
     return np.arange(n_pairs) >= n_pairs - n_val
 
@@ -53,7 +54,7 @@ class PairEstimates:
 
     ``factors`` (F,) the speed factors, ``factors[0] == 1`` (the pairs as recorded); ``est_m`` (F, N)
     the estimates and ``true_m`` (F, N) the unsigned true distances [m] of the pairs seen that many
-    times faster (`gpr_odom.dataset.SequencePairs.recut`); NaN where there is no estimate, no label, or
+    times faster (`gpr_training.odom.dataset.SequencePairs.recut`); NaN where there is no estimate, no label, or
     the resampled span leaves the pair's segment.
     """
 
@@ -107,7 +108,7 @@ def held_out_estimates(
 ) -> tuple[list[PairEstimates], dict]:
     """The odometry model's unsigned distances on the pairs it did not train on (NaN elsewhere).
 
-    ``pairs``: `gpr_odom.dataset.SequencePairs` of the training sequences. A sequence the model's
+    ``pairs``: `gpr_training.odom.dataset.SequencePairs` of the training sequences. A sequence the model's
     manifest lists among its training data contributes its validation part (the model's own
     split); a sequence it does not list contributes all pairs. Each pair is also cut again at
     ``speed_factors`` (noise top-up seeded by ``seed``). Returns one `PairEstimates` per sequence
@@ -165,12 +166,13 @@ def crossfit_estimates(
     progress: bool = True,
 ) -> tuple[list[PairEstimates], dict]:
     """Out-of-fold odometry distances for every labelled pair, as recorded and cut again at
-    ``speed_factors``: K GPR-OdomNets, each trained (by `gpr_odom.train.train_odomnet`) on the other
+    ``speed_factors``: K GPR-OdomNets, each trained (by `gpr_training.odom.train.train_odomnet`) on the other
     folds' sequences, predicting its own fold."""
-    from gpr_odom.config import ModelConfig, TrainConfig
+    from gpr_odom.config import ModelConfig
     from gpr_odom.inference import OdomEstimator
-    from gpr_odom.train import assemble, train_odomnet
     from gpr_preproc.config import PreprocConfig
+    from gpr_training.odom.config import TrainConfig
+    from gpr_training.odom.train import assemble, train_odomnet
 
     mcfg = odom_model_cfg if odom_model_cfg is not None else ModelConfig()
     tcfg = odom_train_cfg if odom_train_cfg is not None else TrainConfig()

@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gpr_loc.graph import GRAPH, NodeSpec
+from gpr_graph.graph import GRAPH, NodeSpec
 
 
 @dataclass

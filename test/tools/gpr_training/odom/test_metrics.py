@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gpr_odom.errors import OdomInputError
-from gpr_odom.metrics import displacement_metrics, odometry_report
+from gpr_training.errors import TrainingInputError
+from gpr_training.odom.metrics import displacement_metrics, odometry_report
 
 
 def test_scale_errors_per_sequence_give_their_biases_and_nothing_after_removing_them():
@@ -42,9 +42,9 @@ def test_the_mask_selects_pairs_and_non_finite_values_inside_it_are_errors():
     est = np.array([0.3, 0.1, 0.2])
     m = displacement_metrics(est, true, ["a", "a", "b"], mask=np.isfinite(true))
     assert m.n_pairs == 2 and m.rmse_m == pytest.approx(np.sqrt(0.01 / 2))
-    with pytest.raises(OdomInputError, match="non-finite"):
+    with pytest.raises(TrainingInputError, match="non-finite"):
         displacement_metrics(est, true, ["a", "a", "b"])
-    with pytest.raises(OdomInputError, match=r"est_m: expected shape \(3,\)"):
+    with pytest.raises(TrainingInputError, match=r"est_m: expected shape \(3,\)"):
         displacement_metrics(est[:2], true, ["a", "a", "b"])
 
 

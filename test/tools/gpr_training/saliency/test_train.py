@@ -10,15 +10,16 @@ import pytest
 import torch
 
 from gpr_odom.config import ModelConfig as OdomModelConfig
-from gpr_odom.dataset import PairLabels, SequencePairs
 from gpr_odom.inference import OdomEstimator
 from gpr_odom.model import GprOdomNet
-from gpr_odom.train import assemble
 from gpr_odom.velocity import VarianceModel
 from gpr_odom.weights import save_weights as save_odom_weights
-from gpr_saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
-from gpr_saliency.errors import LabelError
-from gpr_saliency.train import (
+from gpr_saliency.config import HvsModelConfig
+from gpr_training.errors import LabelError
+from gpr_training.odom.dataset import PairLabels, SequencePairs
+from gpr_training.odom.train import assemble
+from gpr_training.saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
+from gpr_training.saliency.train import (
     PairEstimates,
     build_set,
     choose_threshold,
@@ -173,7 +174,9 @@ def test_with_speed_factors_a_pair_is_salient_only_when_it_is_read_at_every_fact
         build_set(pairs, estimates_from_structure(pairs), label_cfg=cfg)
 
 
-def test_a_short_run_logs_every_epoch_keeps_the_best_and_is_reproducible(small_cfg, tmp_path):
+def test_a_short_run_logs_every_epoch_keeps_the_best_and_is_reproducible(tmp_path):
+    small_cfg = HvsModelConfig(rows=ROWS, window_traces=COLS, depth_pool=2, trace_pool=1, kernel=3,
+                               branch_channels=(4, 4), fusion_channels=8, fc_hidden=8, dropout=0.0)
     pairs = labelled_pairs()
     data = build_set(pairs, estimates_from_structure(pairs), label_cfg=SaliencyLabelConfig(max_error_m=0.02))
     tcfg = SaliencyTrainConfig(epochs=3, batch_size=16, lr=1e-2, patience=10, num_threads=1)
@@ -231,8 +234,8 @@ def test_the_weighted_cross_entropy_weights_positive_pairs():
 
 
 def test_cross_fitting_labels_every_pair_with_a_model_that_did_not_train_on_its_sequence():
-    from gpr_odom.config import TrainConfig as OdomTrainConfig
-    from gpr_saliency.train import crossfit_estimates
+    from gpr_training.odom.config import TrainConfig as OdomTrainConfig
+    from gpr_training.saliency.train import crossfit_estimates
 
     pairs = labelled_pairs()
     cfg = OdomModelConfig(

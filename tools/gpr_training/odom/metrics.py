@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gpr_odom.errors import OdomInputError
+from gpr_training.errors import TrainingInputError
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class DisplacementMetrics:
 def _as_1d(name: str, x: np.ndarray, n: int | None) -> np.ndarray:
     a = np.asarray(x)
     if a.ndim != 1 or (n is not None and a.shape[0] != n):
-        raise OdomInputError(f"{name}: expected shape ({n if n is not None else 'N'},), got {a.shape}")
+        raise TrainingInputError(f"{name}: expected shape ({n if n is not None else 'N'},), got {a.shape}")
     return a
 
 
@@ -72,7 +72,7 @@ def displacement_metrics(
     keep = np.ones(true.size, bool) if mask is None else _as_1d("mask", mask, true.size).astype(bool)
     est, true, seq = est[keep], true[keep], seq[keep]
     if not (np.isfinite(est).all() and np.isfinite(true).all()):
-        raise OdomInputError("displacement_metrics: non-finite estimate or truth among the selected pairs")
+        raise TrainingInputError("displacement_metrics: non-finite estimate or truth among the selected pairs")
     if true.size == 0:
         return DisplacementMetrics(0, 0, float("nan"), float("nan"), float("nan"))
     names = sorted(set(seq.tolist()))

@@ -7,12 +7,12 @@ when GPR-OdomNet's estimate of the distance between the window stamps is within
     salient = | d_est - |d_true| | < max_error_m
 
 Both distances are unsigned: the network cannot see the direction (it comes from the wheel
-encoder), so a wrong sign is not the pair's fault. ``d_true`` is `gpr_odom.dataset`'s label.
+encoder), so a wrong sign is not the pair's fault. ``d_true`` is `gpr_training.odom.dataset`'s label.
 
 A model that outputs its prior, the mean distance, passes that test on every pair whose distance
 happens to lie near the mean, whatever the pair shows. With speed factors ``a`` (``speed_factors``),
 the pair must also be read when cut again from the trace stream with its traces resampled by each
-``a`` (`gpr_odom.dataset.SequencePairs.recut`: the same ground seen ``a`` times faster, true
+``a`` (`gpr_training.odom.dataset.SequencePairs.recut`: the same ground seen ``a`` times faster, true
 distance about ``a d_true``), within ``a max_error_m``::
 
     salient = all over a in (1, *speed_factors): | d_est(a) - d_true(a) | < a max_error_m
@@ -20,7 +20,7 @@ distance about ``a d_true``), within ``a max_error_m``::
 Only a pair whose picture carries the speed passes at every factor.
 
 ``d_est`` must come from a model that did not train on the pair, or the error says how well
-the model remembers, not how well the pair can be read. Two ways (`gpr_saliency.train`):
+the model remembers, not how well the pair can be read. Two ways (`gpr_training.saliency.train`):
 
 - held-out part: the shipped odometry model on its own validation pairs (the last part of
   every training sequence, which its training left out); cheap, the default of `make train`;
@@ -43,15 +43,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gpr_saliency.errors import LabelError, SaliencyInputError
+from gpr_training.errors import LabelError, TrainingInputError
 
 
 def _vector(name: str, x: np.ndarray, n: int | None = None, *, kind: str = "f") -> np.ndarray:
     a = np.asarray(x)
     if a.ndim != 1 or (n is not None and a.shape[0] != n):
-        raise SaliencyInputError(f"{name}: expected shape ({n if n is not None else 'N'},), got {a.shape}")
+        raise TrainingInputError(f"{name}: expected shape ({n if n is not None else 'N'},), got {a.shape}")
     if kind == "f" and a.dtype.kind not in "iuf":
-        raise SaliencyInputError(f"{name}: expected numbers, got dtype {a.dtype}")
+        raise TrainingInputError(f"{name}: expected numbers, got dtype {a.dtype}")
     return a
 
 
@@ -74,23 +74,23 @@ def odom_error_labels(
     """
     raw_true, raw_est = np.asarray(true_m), np.asarray(est_m)
     if raw_true.ndim not in (1, 2) or raw_true.dtype.kind not in "iuf":
-        raise SaliencyInputError(f"true_m: expected numbers of shape (N,) or (F, N), got {raw_true.shape}")
+        raise TrainingInputError(f"true_m: expected numbers of shape (N,) or (F, N), got {raw_true.shape}")
     if raw_est.shape != raw_true.shape or raw_est.dtype.kind not in "iuf":
-        raise SaliencyInputError(f"est_m: expected shape {raw_true.shape} (numbers), got {raw_est.shape}")
+        raise TrainingInputError(f"est_m: expected shape {raw_true.shape} (numbers), got {raw_est.shape}")
     true = np.atleast_2d(raw_true.astype(np.float64))
     est = np.atleast_2d(raw_est.astype(np.float64))
     scale = np.asarray(factors, dtype=np.float64)
     if scale.shape != (true.shape[0],) or not (scale > 0).all():
-        raise SaliencyInputError(f"odom_error_labels: need {true.shape[0]} factors > 0, got {list(factors)}")
+        raise TrainingInputError(f"odom_error_labels: need {true.shape[0]} factors > 0, got {list(factors)}")
     n = true.shape[1]
     finite = (np.isfinite(true) & np.isfinite(est)).all(axis=0)
     ok = finite if valid is None else _vector("valid", valid, n, kind="b").astype(bool)
     if (ok & ~finite).any():
-        raise SaliencyInputError(
+        raise TrainingInputError(
             f"odom_error_labels: {int((ok & ~finite).sum())} valid pairs have a non-finite value"
         )
     if not max_error_m > 0:
-        raise SaliencyInputError(f"odom_error_labels: max_error_m must be > 0, got {max_error_m}")
+        raise TrainingInputError(f"odom_error_labels: max_error_m must be > 0, got {max_error_m}")
     error = np.full(n, np.nan)
     error[ok] = est[0, ok] - np.abs(true[0, ok])
     salient = np.zeros(n, bool)
@@ -134,7 +134,7 @@ def reflector_snr(
     """
     energy = _vector("reflector_energy", reflector_energy, np.asarray(trace_t_ns).size).astype(np.float64)
     if not noise_sigma_counts > 0 or samples_per_trace < 1:
-        raise SaliencyInputError(
+        raise TrainingInputError(
             f"reflector_snr: need noise_sigma_counts > 0 and samples_per_trace >= 1, got "
             f"{noise_sigma_counts}, {samples_per_trace}"
         )
@@ -187,9 +187,9 @@ def fold_of_sequences(names: Sequence[str], sites: Sequence[str], *, folds: int)
     LabelError when a fold would lack a site that other folds have (too few sequences).
     """
     if len(names) != len(sites):
-        raise SaliencyInputError(f"fold_of_sequences: {len(names)} names but {len(sites)} sites")
+        raise TrainingInputError(f"fold_of_sequences: {len(names)} names but {len(sites)} sites")
     if folds < 2:
-        raise SaliencyInputError(f"fold_of_sequences: need at least 2 folds, got {folds}")
+        raise TrainingInputError(f"fold_of_sequences: need at least 2 folds, got {folds}")
     fold = np.zeros(len(names), dtype=np.int64)
     for site in sorted(set(sites)):
         members = sorted((n, i) for i, (n, s) in enumerate(zip(names, sites, strict=True)) if s == site)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gpr_odom.config import LabelConfig
-from gpr_odom.dataset import (
+from gpr_training.errors import DatasetError
+from gpr_training.odom.config import LabelConfig
+from gpr_training.odom.dataset import (
     find_sequence_folders,
     label_intervals,
     normalise_window,
@@ -16,7 +17,6 @@ from gpr_odom.dataset import (
     ts_covers,
     wheel_displacement_m,
 )
-from gpr_odom.errors import DatasetError
 
 T0 = 1_700_000_000 * 10**9
 S = 10**9

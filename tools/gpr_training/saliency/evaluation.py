@@ -6,7 +6,7 @@ each gate (HVS, HV, HS, VS) keeps, with the fraction kept::
     RMSE = sqrt(mean((d_est - d_true)^2)) over the selected pairs
 
 The caller chooses what ``d_est`` and ``d_true`` are; `gpr-loc train saliency --report` uses
-the signed displacements of `gpr_odom.metrics` (the network's distance with the wheel
+the signed displacements of `gpr_training.odom.metrics` (the network's distance with the wheel
 encoder's sign, against the total-station label), the figures `gpr-loc evaluate` prints.
 
 Classifier scores compare a gate's decisions with the labels (positive = salient):
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gpr_saliency.errors import SaliencyInputError
+from gpr_training.errors import TrainingInputError
 
 OVERALL = "overall"
 
@@ -28,7 +28,7 @@ OVERALL = "overall"
 def _vector(name: str, x: np.ndarray, n: int | None) -> np.ndarray:
     a = np.asarray(x)
     if a.ndim != 1 or (n is not None and a.shape[0] != n):
-        raise SaliencyInputError(f"{name}: expected shape ({n if n is not None else 'N'},), got {a.shape}")
+        raise TrainingInputError(f"{name}: expected shape ({n if n is not None else 'N'},), got {a.shape}")
     return a
 
 
@@ -94,10 +94,10 @@ def table_one(
     sites = _vector("site", np.asarray(site, dtype=object), n)
     base = np.ones(n, bool) if mask is None else _vector("mask", mask, n).astype(bool)
     if not (np.isfinite(est[base]).all() and np.isfinite(true[base]).all()):
-        raise SaliencyInputError("table_one: non-finite estimate or truth among the selected pairs")
+        raise TrainingInputError("table_one: non-finite estimate or truth among the selected pairs")
     gates = {name: _vector(f"decisions[{name!r}]", d, n).astype(bool) for name, d in decisions.items()}
     if "all" in gates:
-        raise SaliencyInputError("table_one: 'all' is the ungated column, not a gate name")
+        raise TrainingInputError("table_one: 'all' is the ungated column, not a gate name")
     sq = np.where(base, est - true, 0.0) ** 2
     cells: dict[str, dict[str, GatedRmse]] = {}
     for group, sel in _groups(sites, base).items():

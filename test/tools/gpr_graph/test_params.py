@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from gpr_common.errors import ConfigError
-from gpr_loc.graph import GRAPH, default_params_file
-from gpr_loc.params import load_params_file, render_params_yaml
+from gpr_graph.graph import GRAPH, default_params_file
+from gpr_graph.params import load_params_file, render_params_yaml
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -64,7 +64,7 @@ def test_the_ros2_launch_file_starts_the_same_nodes_as_the_launcher():
 def test_the_launchers_section_is_read_apart_and_stripped_from_what_the_nodes_get(tmp_path):
     import yaml
 
-    from gpr_loc.params import launch_section, node_sections_yaml
+    from gpr_graph.params import launch_section, node_sections_yaml
 
     path = tmp_path / "p.yaml"
     path.write_text("gpr_loc_launch:\n  remap:\n    /imu/data: /robot/imu\n"

@@ -8,7 +8,7 @@
   are the validation pairs instead (the old split: the same subsurface, so it is optimistic).
   Validation always uses the fixed pairs, k traces apart, as the node sees them.
 - Training pairs (``pairs_per_epoch`` > 0): cut afresh every batch from the training sequences'
-  trace streams (`sample_pairs`, `gpr_odom.dataset.TraceStream.cut`) at any trace offset, not
+  trace streams (`sample_pairs`, `gpr_training.odom.dataset.TraceStream.cut`) at any trace offset, not
   only every k traces, and resampled along the track by a speed factor drawn log-uniformly from
   [`speed_factor_min`, `speed_factor_max`] (label exact: the track distance between the
   resampled window stamps). The factor decouples the speed from the subsurface: a network can
@@ -52,12 +52,13 @@ import numpy as np
 import torch
 
 from gpr_common.errors import ConfigError
-from gpr_odom.config import ModelConfig, TrainConfig
-from gpr_odom.dataset import SequencePairs, TraceStream, normalise_window, white_noise_sigma
-from gpr_odom.epochs import EpochRun
-from gpr_odom.errors import DatasetError
+from gpr_odom.config import ModelConfig
 from gpr_odom.model import GprOdomNet, parameter_count
 from gpr_odom.velocity import VarianceModel, fit_variance_model
+from gpr_training.epochs import EpochRun
+from gpr_training.errors import DatasetError
+from gpr_training.odom.config import TrainConfig
+from gpr_training.odom.dataset import SequencePairs, TraceStream, normalise_window, white_noise_sigma
 
 
 @dataclass(frozen=True, eq=False)
@@ -503,8 +504,8 @@ def train_odomnet(
 
 
 def _metrics(ts: TrainingSet, val_idx: np.ndarray, pred: np.ndarray, blind: np.ndarray) -> dict[str, Any]:
-    from gpr_odom.metrics import displacement_metrics
     from gpr_odom.velocity import direction_from_displacement
+    from gpr_training.odom.metrics import displacement_metrics
 
     true = ts.label_m[val_idx]
     names = np.array(ts.names, dtype=object)[ts.sequence[val_idx]]
