@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -121,3 +122,42 @@ def load_benchmark(path: str | Path | None = None) -> Benchmark:
     except yaml.YAMLError as exc:
         raise BenchmarkError(f"{path}: not valid YAML ({exc})") from None
     return parse_benchmark(data, source=str(path))
+
+
+def ensure_folders(
+    entries: Sequence[BenchmarkSequence], data_dir: Path | str, *, say: Callable[[str], None] | None = print,
+) -> list[Path]:
+    """The sequence folders of `entries` under `data_dir`, in order, generating each one that is missing (or has
+    no truth sidecar); `say` is told of each generation (None: silent).
+
+    A folder's name depends on (site, seed) only: one that holds another duration than its entry's is refused
+    (BenchmarkError), never silently used.
+    """
+    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.truth import truth_path
+
+    data_dir = Path(data_dir)
+    out = []
+    for entry in entries:
+        cfg = entry.config()
+        folder = data_dir / sequence_name(cfg)
+        if folder.is_dir() and truth_path(folder).is_file():
+            _refuse_stale(folder, entry.duration_s)
+        else:
+            if say is not None:
+                say(f"generating {entry.site} seed {entry.seed} ({entry.duration_s:g} s) into {data_dir}")
+            folder = simulate_to(data_dir, cfg, overwrite=folder.exists())
+        out.append(folder)
+    return out
+
+
+def _refuse_stale(folder: Path, duration_s: float) -> None:
+    import numpy as np
+
+    from gpr_sim.truth import truth_path
+
+    with np.load(truth_path(folder)) as z:
+        span_s = float(z["t_ns"][-1] - z["t_ns"][0]) * 1e-9 if z["t_ns"].size else 0.0
+    if abs(span_s - duration_s) > 2.0:
+        raise BenchmarkError(f"{folder}: holds {span_s:.0f} s, the benchmark asks for {duration_s:g} s "
+                             f"(regenerate: gpr-loc simulate --benchmark all --out {folder.parent} --force)")

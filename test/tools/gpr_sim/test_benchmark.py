@@ -10,6 +10,8 @@ import yaml
 from gpr_sim.benchmark import (
     BENCHMARK_PATH,
     MIN_TEST_TRAVEL_M,
+    BenchmarkSequence,
+    ensure_folders,
     load_benchmark,
     parse_benchmark,
 )
@@ -79,3 +81,16 @@ def test_a_missing_or_unparsable_file_is_a_benchmark_error(tmp_path: Path) -> No
     bad.write_text("sites: [\n")
     with pytest.raises(BenchmarkError, match="not valid YAML"):
         load_benchmark(bad)
+
+
+def test_ensure_folders_generates_what_is_missing_reuses_what_is_there_and_refuses_another_duration(tmp_path):
+    entries = [BenchmarkSequence("nsh_b", 7, 4.0, "train"), BenchmarkSequence("gates_g", 7, 4.0, "train")]
+    said: list[str] = []
+    first = ensure_folders(entries, tmp_path, say=said.append)
+    assert [f.parent for f in first] == [tmp_path, tmp_path] and all(f.is_dir() for f in first)
+    assert len(said) == 2 and "generating nsh_b seed 7 (4 s)" in said[0]
+    stamp = first[0].stat().st_mtime_ns
+    assert ensure_folders(entries, tmp_path, say=said.append) == first and len(said) == 2
+    assert first[0].stat().st_mtime_ns == stamp
+    with pytest.raises(BenchmarkError, match=r"holds 4 s, the benchmark asks for 60 s"):
+        ensure_folders([BenchmarkSequence("nsh_b", 7, 60.0, "train")], tmp_path)

@@ -49,17 +49,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _default_folders(args: argparse.Namespace) -> list[Path]:
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
 
-    out, seen = [], set()
+    firsts: dict = {}
     for entry in load_benchmark().select(split="test"):
-        if entry.site in seen:
-            continue
-        seen.add(entry.site)
-        folder = args.data_dir / sequence_name(entry.config())
-        out.append(folder if folder.is_dir() else simulate_to(args.data_dir, entry.config()))
-    return out
+        firsts.setdefault(entry.site, entry)
+    return ensure_folders(list(firsts.values()), args.data_dir)
 
 
 def _offline(args: argparse.Namespace) -> dict:

@@ -93,20 +93,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
-    from gpr_sim.truth import truth_path
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
 
-    folders = []
-    for entry in load_benchmark(args.benchmark).select(split=args.split):
-        cfg = entry.config()
-        folder = args.data_dir / sequence_name(cfg)
-        if not (folder.is_dir() and truth_path(folder).is_file()):
-            print(f"generating {entry.site} seed {entry.seed} ({entry.duration_s:g} s) into {args.data_dir}",
-                  file=sys.stderr)
-            folder = simulate_to(args.data_dir, cfg, overwrite=folder.exists())
-        folders.append(folder)
-    return folders
+    entries = load_benchmark(args.benchmark).select(split=args.split)
+    return ensure_folders(entries, args.data_dir, say=lambda line: print(line, file=sys.stderr))
 
 
 def _sweep(args: argparse.Namespace, folders: list[Path], config, paths) -> list[dict]:  # noqa: ANN001

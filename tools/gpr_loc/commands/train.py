@@ -123,39 +123,14 @@ def preproc_overrides(path: Path | None) -> dict:
 
 
 def _benchmark_folders(args: argparse.Namespace) -> tuple[list[Path], dict[str, list[int]]]:
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
 
     bench = load_benchmark(args.benchmark)
     entries = [s for s in bench.select(split="train") if args.sites is None or s.site in args.sites]
-    folders, seeds = [], {}
+    seeds: dict[str, list[int]] = {}
     for entry in entries:
-        cfg = entry.config()
-        folder = args.data_dir / sequence_name(cfg)
-        _refuse_stale(folder, entry.duration_s)
-        if not folder.is_dir():
-            print(f"generating {entry.site} seed {entry.seed} ({entry.duration_s:g} s) into {args.data_dir}")
-            folder = simulate_to(args.data_dir, cfg)
-        folders.append(folder)
         seeds.setdefault(entry.site, []).append(entry.seed)
-    return folders, seeds
-
-
-def _refuse_stale(folder: Path, duration_s: float) -> None:
-    """A folder's name depends on (site, seed) only: refuse one generated with another duration."""
-    from gpr_common.errors import ConfigError
-    from gpr_sim.truth import truth_path
-
-    sidecar = truth_path(folder)
-    if not (folder.is_dir() and sidecar.is_file()):
-        return
-    import numpy as np
-
-    with np.load(sidecar) as z:
-        span_s = float(z["t_ns"][-1] - z["t_ns"][0]) * 1e-9 if z["t_ns"].size else 0.0
-    if abs(span_s - duration_s) > 2.0:
-        raise ConfigError(f"{folder}: holds {span_s:.0f} s, the benchmark asks for {duration_s:g} s "
-                          f"(regenerate: gpr-loc simulate --benchmark train --out {folder.parent} --force)")
+    return ensure_folders(entries, args.data_dir), seeds
 
 
 def _main_odom(args: argparse.Namespace) -> int:

@@ -147,19 +147,13 @@ def split_folders(args: argparse.Namespace, split: str) -> tuple[list[Path], dic
 
     if args.data:
         return find_sequence_folders(args.data), None
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
 
-    folders, seeds = [], {}
-    for entry in load_benchmark(args.benchmark).select(split=split):
-        cfg = entry.config()
-        folder = args.data_dir / sequence_name(cfg)
-        if not folder.is_dir():
-            print(f"generating {entry.site} seed {entry.seed} ({entry.duration_s:g} s) into {args.data_dir}")
-            folder = simulate_to(args.data_dir, cfg)
-        folders.append(folder)
+    entries = load_benchmark(args.benchmark).select(split=split)
+    seeds: dict[str, list[int]] = {}
+    for entry in entries:
         seeds.setdefault(entry.site, []).append(entry.seed)
-    return folders, seeds
+    return ensure_folders(entries, args.data_dir), seeds
 
 
 def reflector_labels(folders: list[Path], pairs: list, *, min_snr: float) -> list[np.ndarray] | None:
