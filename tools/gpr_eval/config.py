@@ -52,7 +52,7 @@ class EvalConfig(Config):
                                         unit="s", lo=1e-3, hi=10.0)
     compute_covariance: bool = param(
         False, "compute marginal covariances in the offline fusion runs (they are outputs only: the "
-        "estimates are the same either way, the run is about 20 % slower)",
+        "estimates are the same either way, the run is slower: docs/DESIGN.md, section 4.10)",
     )
     per_pair_inference: bool = param(
         True, "run GPR-OdomNet and the intermittent gate one pair at a time, as the nodes do (bit-identical "

@@ -266,7 +266,7 @@ def prepare_sequence(
         t0 = time.perf_counter()
         focus = FocusConfig.for_site(seq.site)
         # its own pairs, without the along-track Gaussian: the smoothing blurs the steep limbs of fast motion
-        # (on the val split it cut the pairs it reads from 49 % to 39 % and raised their RMSE from 5.3 to 8.4 cm)
+        # (docs/DESIGN.md, section 4.5)
         sharp = pcfg.replace(gauss_enabled=False)
         own = make_pairs(seq.gpr.t_ns, seq.gpr.counts, sharp, drop_bad=True) if pcfg.gauss_enabled else bscan
         if [p.t_prev_ns for p in own] != [p.t_prev_ns for p in bscan]:

@@ -78,7 +78,8 @@ class ModelConfig(Config):
     )
     remove_mean_trace: bool = param(
         True, "subtract each window's mean trace before the unit-RMS scaling: flat echoes (airwave, ground wave, "
-        "planar interfaces; ~98 % of a window's energy) carry no speed, the diffractions that do are left",
+        "planar interfaces: most of a window's energy, docs/DESIGN.md 4.5) carry no speed, the diffractions that do "
+        "are left",
     )
     channels: tuple[int, ...] = param(
         (8, 16, 32, 64), "output channels of the extractor's conv blocks (the first three halve H and W)",

@@ -6,8 +6,8 @@ trace relative to the size of the subsurface features (diffraction hyperbolas, w
 traces is their width in metres over the distance per trace). The network compares the two
 windows' feature maps (dissimilarity path) and their high-level features (similarity path).
 
-The preprocessing's SEC gain lifts the noise many times over with depth (nsh_b's preset by ~190x
-from row 10 to row 80), down where the echoes have died out; scaled to unit RMS as it is, a window
+The preprocessing's SEC gain lifts the noise many times over with depth (docs/DESIGN.md, section 4.5),
+down where the echoes have died out; scaled to unit RMS as it is, a window
 would be mostly amplified noise. Each row is therefore weighted by 1 / its noise level first (per
 site, measured on the training traces), so that the noise is equal at every depth and the shallow
 diffractions, which carry the speed, dominate.

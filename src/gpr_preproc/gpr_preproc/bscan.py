@@ -136,15 +136,23 @@ def make_pairs(
     """
     t, x, _ = check_sequence(t_ns, counts, cfg, drop_bad=drop_bad)
     pairs: list[BScanPair] = []
-    index = first_pair_index
-    span = cfg.pair_step_traces + cfg.window_traces
     for segment, (start, stop) in enumerate(segment_bounds(t, cfg)):
         processed = chain.depth_chain(_process_segment(x[start:stop], cfg), cfg)
-        t_seg = t[start:stop]
-        for m, w0 in enumerate(window_starts(stop - start, cfg)):
-            if m == 0:
-                continue
-            b0 = w0 - cfg.pair_step_traces
-            pairs.append(build_pair(index, segment, processed[b0 : b0 + span], t_seg[b0 : b0 + span], cfg))
-            index += 1
+        pairs += segment_pairs(processed, t[start:stop], segment, first_pair_index + len(pairs), cfg)
     return pairs
+
+
+def segment_pairs(
+    processed: np.ndarray, t_ns: np.ndarray, segment: int, first_pair_index: int, cfg: PreprocConfig
+) -> list[BScanPair]:
+    """Every pair of one processed gap-free segment, ``(n, R)`` traces with stamps ``(n,)``: one per window start
+    after the first (curr at that start, prev `pair_step_traces` earlier), numbered from ``first_pair_index``."""
+    span = cfg.pair_step_traces + cfg.window_traces
+    out = []
+    for m, w0 in enumerate(window_starts(len(t_ns), cfg)):
+        if m == 0:
+            continue
+        b0 = w0 - cfg.pair_step_traces
+        out.append(build_pair(first_pair_index + len(out), segment, processed[b0 : b0 + span], t_ns[b0 : b0 + span],
+                              cfg))
+    return out

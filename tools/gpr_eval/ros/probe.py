@@ -9,7 +9,7 @@
   one clock for every process of the host). An /odometry made by the IMU-count trigger
   carries the stamp of the IMU sample that triggered it, so the difference of the two
   receptions is the graph's latency; unlike the handling times it does not grow when this
-  probe itself falls behind (at 5x it handled IMU messages up to 0.4 s after they came).
+  probe itself falls behind (it does at 5x: docs/DESIGN.md, section 4.9).
 - Nodes publish /diagnostics on their ROS clock, which stops with the replay: once no IMU
   message came for ``--idle`` seconds, the probe publishes one /clock ``--clock-bump`` seconds
   after the last IMU stamp, so every node publishes its final counters, which it keeps.

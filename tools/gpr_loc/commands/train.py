@@ -143,8 +143,10 @@ def _main_odom(args: argparse.Namespace) -> int:
         raise ConfigError(f"--sites: unknown {unknown} (known: {', '.join(SITES)})")
     from gpr_odom.weights import save_weights, shipped_weights_path
     from gpr_preproc.config import PreprocConfig
+    from gpr_training.manifest import training_manifest
     from gpr_training.odom.dataset import find_sequence_folders, load_pairs
-    from gpr_training.odom.train import assemble, train_odomnet, validation_sequences
+    from gpr_training.odom.train import assemble, train_odomnet
+    from gpr_training.splits import validation_sequences
 
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
@@ -172,23 +174,14 @@ def _main_odom(args: argparse.Namespace) -> int:
     result = train_odomnet(ts, model_cfg=mcfg, train_cfg=tcfg, progress=not args.no_progress,
                            log_path=log_path)
     result.metrics["wall_time_s"] = round(time.monotonic() - t0, 1)
-    manifest = {
-        "preproc_config": pcfg.to_mapping(),
-        "preproc_note": "each sequence is preprocessed with PreprocConfig.for_site(its site): "
-                        "SEC gain per site",
-        "label_config": lcfg.to_mapping(),
-        "train_config": tcfg.to_mapping(),
-        "data": {
-            "source": "benchmark train split" if seeds is not None else "folders",
-            "seeds": seeds,
-            # trained on; the validation sequences are unseen (HVS-Net's held_out labels rely on this)
-            "sequences": [n for n in ts.names if n not in val_names],
-            "validation_sequences": list(val_names),
-        },
-        "metrics": result.metrics,
-        "history": result.history,
-        "variance_model": {k: v.to_list() for k, v in result.variance_model.items()},
-    }
+    manifest = training_manifest(
+        preproc_config=pcfg.to_mapping(),
+        preproc_note="each sequence is preprocessed with PreprocConfig.for_site(its site): SEC gain per site",
+        label_config=lcfg, train_config=tcfg, seeds=seeds,
+        sequences=[n for n in ts.names if n not in val_names], validation_sequences=val_names,
+        metrics=result.metrics, history=result.history,
+        variance_model={k: v.to_list() for k, v in result.variance_model.items()},
+    )
     mpath = save_weights(out, result.model, manifest)
     m = result.metrics
     print(f"best epoch {m['best_epoch']} of {m['epochs_run']} ({m['stop_reason']}), "

@@ -249,6 +249,7 @@ def _weights_path(args: argparse.Namespace, variant: str) -> Path:
 def _train(args: argparse.Namespace) -> int:
     from gpr_saliency.config import HvsModelConfig
     from gpr_saliency.weights import save_weights
+    from gpr_training.manifest import training_manifest
     from gpr_training.odom.config import TrainConfig as OdomTrainConfig
     from gpr_training.odom.dataset import load_pairs
     from gpr_training.saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
@@ -356,29 +357,16 @@ def _train(args: argparse.Namespace) -> int:
             min_keep_fraction=tcfg.min_keep_fraction,
             min_site_keep_fraction=tcfg.min_site_keep_fraction,
         )
-        manifest = {
-            "decision_threshold": choice.threshold,
-            "threshold_selection": {
-                "rule": "lowest mean over sites of RMSE(kept)/RMSE(all) of the odometry error on the "
-                "validation "
-                f"pairs, keeping >= {tcfg.min_keep_fraction:g} of all and >= "
-                f"{tcfg.min_site_keep_fraction:g} of every site's pairs",
-                **choice.as_dict(),
-            },
-            "label_config": lcfg.to_mapping(),
-            "label_source": source,
-            "train_config": tcfg.to_mapping(),
-            "data": {
-                "source": "benchmark train split" if seeds is not None else "folders",
-                "seeds": seeds,
-                "sequences": list(data.names),
-                "validation_sequences": sorted({data.names[i] for i in data.sequence[val_idx]}),
-            },
-            "class_balance": balance,
-            "comparison_rule": comparison,
-            "metrics": result.metrics,
-            "history": result.history,
-        }
+        rule = (f"lowest mean over sites of RMSE(kept)/RMSE(all) of the odometry error on the validation pairs, "
+                f"keeping >= {tcfg.min_keep_fraction:g} of all and >= {tcfg.min_site_keep_fraction:g} of every "
+                "site's pairs")
+        manifest = training_manifest(
+            decision_threshold=choice.threshold, threshold_selection={"rule": rule, **choice.as_dict()},
+            label_source=source, class_balance=balance, comparison_rule=comparison,
+            label_config=lcfg, train_config=tcfg, seeds=seeds, sequences=data.names,
+            validation_sequences=sorted({data.names[i] for i in data.sequence[val_idx]}),
+            metrics=result.metrics, history=result.history,
+        )
         mpath = save_weights(out, result.model, manifest)
         m = result.metrics
         print(

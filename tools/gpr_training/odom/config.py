@@ -122,7 +122,7 @@ class TrainConfig(Config):
     )
     num_threads: int = param(
         1, "torch intra-op threads on the CPU. 1 leaves the second core of a 2-core machine to other work and "
-        "is what the shipped weights were trained with; on an idle one 2 run a training step 1.6x faster "
-        "(bench/bench_odom.py --train-threads 1 2)", unit="threads", lo=1, hi=64,
+        "is what the shipped weights were trained with; on an idle machine 2 run a step faster (docs/DESIGN.md, "
+        "section 4.5)", unit="threads", lo=1, hi=64,
     )
     device: str = param("auto", "cuda when available (auto), or forced", choices=DEVICES)

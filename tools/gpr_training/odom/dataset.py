@@ -351,7 +351,7 @@ def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = 
     The pairs are those of `gpr_preproc.bscan.make_pairs` (with ``drop_bad``).
     """
     from gpr_preproc import chain, filters
-    from gpr_preproc.bscan import build_pair, window_starts
+    from gpr_preproc.bscan import segment_pairs
     from gpr_preproc.config import PreprocConfig
 
     cfg = preproc if preproc is not None else PreprocConfig.for_site(sequence.site)
@@ -359,15 +359,9 @@ def pairs_from_sequence(sequence, *, preproc=None, labels: LabelConfig | None = 
     t, bounds, segments = _processed_segments(sequence, cfg)
     gauss = chain.gauss_weights(cfg)
     pairs = []
-    span = cfg.pair_step_traces + cfg.window_traces
     for segment, ((start, stop), pre) in enumerate(zip(bounds, segments, strict=True)):
         processed = filters.along_track(pre, gauss) if gauss is not None else pre
-        t_seg = t[start:stop]
-        for m, w0 in enumerate(window_starts(int(stop - start), cfg)):
-            if m == 0:
-                continue
-            b0 = w0 - cfg.pair_step_traces
-            pairs.append(build_pair(len(pairs), segment, processed[b0 : b0 + span], t_seg[b0 : b0 + span], cfg))
+        pairs += segment_pairs(processed, t[start:stop], segment, len(pairs), cfg)
     if not pairs:
         raise DatasetError(f"{sequence.name}: too short for one B-scan pair ({len(sequence.gpr)} traces)")
     windows: list[np.ndarray] = []

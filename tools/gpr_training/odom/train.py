@@ -1,7 +1,7 @@
 """Training GPR-OdomNet on labelled pairs: RMSE loss, seeded, validation split, early stopping.
 
 - Split: whole held-out sequences are the validation pairs (``val_sequences``: by default the
-  last `TrainConfig.val_sequences` sequences of each site, `validation_sequences`): a subsurface
+  last `TrainConfig.val_sequences` sequences of each site, `gpr_training.splits.validation_sequences`): a subsurface
   the network never trained on, as at test time. In every other sequence the last
   `val_fraction` of its pairs, and the ``ceil(W / k)`` pairs before them, are left out of
   training (unseen pairs for HVS-Net's held_out labels). Without ``val_sequences`` those tails
@@ -20,10 +20,8 @@
   mirrored block is the same ground passed backwards, and the interval between the two window
   centres maps onto itself, so the label is exact; the window holds twice the echoes per metre at
   the same speed, which stops the network from reading the speed off the echo density of the ground
-  it was trained on (test split, 24 training sequences per site: RMSE 9.4 / 7.8 / 6.6 cm without,
-  8.9 / 7.5 / 6.5 cm with: ``bench/bench_odom_bias.py --train-extra 12 --set superpose_prob=0``
-  against ``=0.5``). Time reversal (both windows mirrored along the track and swapped: the same
-  ground passed backwards, the same distance: valid because the target is unsigned) with
+  it was trained on (docs/DESIGN.md, section 4.5). Time reversal (both windows mirrored along the
+  track and swapped: the same ground passed backwards, the same distance: valid because the target is unsigned) with
   probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
   windows; the unknown site with probability `site_dropout` (trains the blind scale).
 - Optimiser: AdamW; the learning rate decays along a cosine to 5 % over the run, the run's
@@ -86,19 +84,6 @@ class TrainingSet:
 
     def __len__(self) -> int:
         return int(self.target_m.size)
-
-
-def validation_sequences(names: Sequence[str], sites: Sequence[str], per_site: int) -> list[str]:
-    """The sequences held out whole for validation: per site the last ``per_site`` of ``names``
-    (in their order), but never all of a site's (at most all but one). ``sites[i]`` is the site of
-    ``names[i]``."""
-    out: list[str] = []
-    if per_site <= 0:
-        return out
-    for site in dict.fromkeys(sites):
-        mine = [n for n, s in zip(names, sites, strict=True) if s == site]
-        out += mine[len(mine) - min(per_site, len(mine) - 1):] if len(mine) > 1 else []
-    return out
 
 
 def assemble(

@@ -38,6 +38,7 @@ from gpr_training.errors import LabelError
 from gpr_training.odom.train import pair_batch, pick_device
 from gpr_training.saliency.config import SaliencyLabelConfig, SaliencyTrainConfig
 from gpr_training.saliency.labels import class_balance, fold_of_sequences, odom_error_labels
+from gpr_training.splits import validation_sequences
 
 # --- odometry estimates on pairs the odometry model did not train on -----------------------------------
 
@@ -256,16 +257,6 @@ class SaliencySet:
         return out
 
 
-def validation_sequences(names: Sequence[str], sites: Sequence[str], *, per_site: int) -> set[str]:
-    """The last ``per_site`` sequences (by name) of every site with more than ``per_site`` of them."""
-    out: set[str] = set()
-    for site in sorted(set(sites)):
-        members = sorted(n for n, s in zip(names, sites, strict=True) if s == site)
-        if len(members) > per_site:
-            out.update(members[-per_site:])
-    return out
-
-
 def build_set(
     pairs: Sequence,
     estimates: Sequence[PairEstimates],
@@ -284,9 +275,7 @@ def build_set(
                 f"{sp.name}: estimates at speed factors {list(e.factors)}, the labels need {list(factors)}"
             )
     sites = tuple(sorted({sp.site for sp in pairs}))
-    val_names = validation_sequences(
-        [sp.name for sp in pairs], [sp.site for sp in pairs], per_site=val_per_site
-    )
+    val_names = set(validation_sequences([sp.name for sp in pairs], [sp.site for sp in pairs], val_per_site))
     windows, prev, curr, lab, err, site, seq, val = [], [], [], [], [], [], [], []
     offset = 0
     for n, (sp, e) in enumerate(zip(pairs, estimates, strict=True)):

@@ -25,7 +25,6 @@ from gpr_training.odom.train import (
     sample_pairs,
     superpose_mirror,
     train_odomnet,
-    validation_sequences,
 )
 
 
@@ -87,14 +86,6 @@ def test_stream_pairs_sample_every_sequence_alike_not_the_first_ones_in_the_set(
     counts = np.bincount(site, minlength=3)
     expected = 120 * length / length.sum()  # one span per sequence, spans drawn by length
     assert np.all(np.abs(counts - expected) < 3 * np.sqrt(expected)), (counts, expected)
-
-
-def test_the_validation_sequences_are_the_last_of_each_site_and_never_all_of_one():
-    names = ["a1", "b1", "a2", "a3", "b2", "c1"]
-    sites = ["a", "b", "a", "a", "b", "c"]
-    assert validation_sequences(names, sites, 2) == ["a2", "a3", "b2"]
-    assert validation_sequences(names, sites, 1) == ["a3", "b2"]
-    assert validation_sequences(names, sites, 0) == []
 
 
 def test_a_sequence_of_a_site_the_model_does_not_know_is_refused(two_runs):

@@ -27,7 +27,6 @@ from gpr_training.saliency.train import (
     odom_validation_mask,
     roc_auc,
     train_hvsnet,
-    validation_sequences,
     weighted_bce,
 )
 
@@ -104,12 +103,6 @@ def test_held_out_estimates_use_the_validation_part_of_trained_sequences_and_all
     np.testing.assert_allclose(est[1].est_m[0], want, rtol=1e-5)
     np.testing.assert_allclose(est[1].true_m[0], 0.2)
     assert source["kind"] == "held_out" and source["odom_val_fraction"] == 0.25
-
-
-def test_the_last_sequence_of_every_site_is_for_validation():
-    names = ["1-a", "2-a", "3-a", "1-b", "2-b", "1-c"]
-    sites = ["a", "a", "a", "b", "b", "c"]
-    assert validation_sequences(names, sites, per_site=1) == {"3-a", "2-b"}
 
 
 def labelled_pairs() -> list[SequencePairs]:
