@@ -53,7 +53,7 @@ reliability: setup
 	  rc=$$?; $(PY) -m gpr_loc.reliability README.md || rc=1; exit $$rc
 
 lint: setup
-	$(VENV)/bin/python -m ruff check src tools test bench
+	$(VENV)/bin/python -m ruff check src tools test analyses
 
 clean:
 	rm -rf build results

@@ -17,7 +17,7 @@ could give at best; generated sequences only, from their truth sidecar).
 
 For analysis only, ``EvalConfig.gpr_source: oracle`` fuses distances made from the pairs' labels
 with a chosen scale bias and noise instead of the network's (`gpr_eval.pairs.oracle_pairs`): what
-GPR quality the fusion graph needs (``bench/bench_gpr_oracle.py``).
+GPR quality the fusion graph needs (``analyses/gpr_oracle.py``).
 
 A GPR observation arrives when the pair's last trace and the preprocessing look-ahead are in,
 plus ``gpr_latency_s`` (`gpr_eval.pairs`), so the offline result predicts the online one. The

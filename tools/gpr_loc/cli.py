@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "train": "train GPR-OdomNet or HVS-Net on the public training split",
     "evaluate": "reproduce the paper's tables on the public test split or given sequences",
     "bench": "measure speed: real-time factors, latency, update times",
+    "calibrate": "measure the figures shipped defaults are set from (scale-priors)",
     "demo": "the main job of `make demo`",
 }
 

@@ -181,13 +181,13 @@ gpr_fusion:
     keyframe_timer_interval_s: 0.25
     # a keyframe interval longer than this resets the graph (must stay below the lag) [s]; range 0.01..60.0; default 2.0
     max_keyframe_gap_s: 2.0
-    # fixed-lag smoother window: older keyframes are marginalised; keep it above twice the GPR latency (see graph.py) [s]; range 0.1..600.0; default 8.0
+    # fixed-lag smoother window: older keyframes are marginalised; keep it above twice the GPR latency (docs/DESIGN.md, section 2.7) [s]; range 0.1..600.0; default 8.0
     smoother_lag_s: 8.0
-    # smoother stamps are floored to blocks of this length, so keyframes leave the window a block at a time (see graph.py) [s]; range 0.001..60.0; default 0.5
+    # smoother stamps are floored to blocks of this length, so keyframes leave the window a block at a time (docs/DESIGN.md, section 2.7) [s]; range 0.001..60.0; default 0.5
     marginalize_block_s: 0.5
     # iSAM2 linear factorization; one of QR|CHOLESKY; default QR
     factorization: QR
-    # let iSAM2 relinearize (off: every factor keeps its first linearization point, see graph.py); default false
+    # let iSAM2 relinearize (off: every factor keeps its first linearization point; docs/DESIGN.md, section 2.7); default false
     relinearize: false
     # iSAM2 relinearizes a pose whose rotation delta exceeds this [rad]; range 0.0..10.0; default 0.1
     relinearize_rotation_rad: 0.1
@@ -213,9 +213,9 @@ gpr_fusion:
     wheel_vertical_sigma_mps: 0.05
     # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's is not (see docs/DESIGN.md, section 4.7); default false
     wheel_scale_state: false
-    # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (bench/bench_scale_priors.py measures it on the training split; see docs/DESIGN.md, section 4.7); range 1e-06..1.0; default 0.03
+    # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (`gpr-loc calibrate scale-priors` measures it on the training split; see docs/DESIGN.md, section 4.7); range 1e-06..1.0; default 0.03
     wheel_scale_prior_sigma: 0.03
-    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; bench/bench_scale_priors.py measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.03
+    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; `gpr-loc calibrate scale-priors` measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.03
     wheel_scale_gpr_bias_sigma: 0.03
     # random-walk density of the wheel scale s [1/sqrt(s)]; range 0.0..1.0; default 0.0001
     wheel_scale_random_walk: 0.0001

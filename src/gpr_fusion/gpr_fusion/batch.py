@@ -80,7 +80,7 @@ def levenberg_marquardt(
 
     Why not `gtsam.LevenbergMarquardtOptimizer` itself: it holds its values in C++, and pybind
     hands every `gtsam.CustomFactor` callback a copy of the whole `Values`, so one
-    linearization of a run costs O(keyframes²) (bench/bench_batch.py times one iteration of
+    linearization of a run costs O(keyframes²) (`gpr-loc bench --stage batch` times one iteration of
     each; see docs/DESIGN.md, section 4.8); a Python-owned `Values` is passed by reference.
     Both reach the same optimum (tested). Linear steps are solved by multifrontal QR, as the
     smoother does.

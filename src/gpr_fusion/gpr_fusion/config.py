@@ -101,15 +101,16 @@ class FusionConfig(Config):
     # Smoother.
     smoother_lag_s: float = param(
         8.0, "fixed-lag smoother window: older keyframes are marginalised; keep it above twice the GPR "
-        "latency (see graph.py)", unit="s", lo=0.1, hi=600.0,
+        "latency (docs/DESIGN.md, section 2.7)", unit="s", lo=0.1, hi=600.0,
     )
     marginalize_block_s: float = param(
         0.5, "smoother stamps are floored to blocks of this length, so keyframes leave the window a "
-        "block at a time (see graph.py)", unit="s", lo=0.001, hi=60.0,
+        "block at a time (docs/DESIGN.md, section 2.7)", unit="s", lo=0.001, hi=60.0,
     )
     factorization: str = param("QR", "iSAM2 linear factorization", choices=("QR", "CHOLESKY"))
     relinearize: bool = param(
-        False, "let iSAM2 relinearize (off: every factor keeps its first linearization point, see graph.py)"
+        False, "let iSAM2 relinearize (off: every factor keeps its first linearization point; docs/DESIGN.md, "
+        "section 2.7)"
     )
     # Used when relinearize is on. Given the rotations, the IMU and body-velocity factors are linear
     # in position, velocity and bias (gtsam's first-order bias correction).
@@ -150,12 +151,12 @@ class FusionConfig(Config):
     )
     wheel_scale_prior_sigma: float = param(
         0.03, "prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs "
-        "(bench/bench_scale_priors.py measures it on the training split; see docs/DESIGN.md, section 4.7)",
+        "(`gpr-loc calibrate scale-priors` measures it on the training split; see docs/DESIGN.md, section 4.7)",
         lo=1e-6, hi=1.0,
     )
     wheel_scale_gpr_bias_sigma: float = param(
         0.03, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; "
-        "bench/bench_scale_priors.py measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, "
+        "`gpr-loc calibrate scale-priors` measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, "
         "section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of "
         "the way to them (0.5 with the defaults); 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
     )

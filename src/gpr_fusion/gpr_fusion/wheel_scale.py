@@ -19,7 +19,7 @@ history of `history_s`.
 Chosen over a scale variable in the factor graph (tried: one per keyframe, per block, per minute,
 each wheel factor constraining forward = S x wheel speed): that variable, shared by the wheel
 factors of the whole window, made the fixed-lag smoother re-eliminate the window about once per
-lag, which bench/bench_fusion.py showed as a p99 update time several times the target (see
+lag, which `gpr-loc bench --stage fusion` showed as a p99 update time several times the target (see
 docs/DESIGN.md, section 4.8).
 """
 

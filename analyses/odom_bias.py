@@ -2,8 +2,8 @@
 
 Run (from the repository root):
 
-    python bench/bench_odom_bias.py [--weights FILE [FILE ...]]
-    python bench/bench_odom_bias.py --train-extra 12 --recipe shipped --out /tmp/odom_b.pt
+    python analyses/odom_bias.py [--weights FILE [FILE ...]]
+    python analyses/odom_bias.py --train-extra 12 --recipe shipped --out /tmp/odom_b.pt
 
 Without ``--train-extra`` it evaluates ``--weights`` (default: the shipped GPR-OdomNet) on the public
 test split and prints, per sequence: the scale bias (sum estimated / sum true - 1, in %) on the pairs
@@ -83,24 +83,26 @@ def _with_overrides(base, items: list[str], flag: str):  # noqa: ANN001, ANN202 
     return type(base).from_mapping({**base.to_mapping(), **given}, source=flag)
 
 
+def _say(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
 def train_with_extra(args: argparse.Namespace) -> Path:
     from gpr_odom.config import ModelConfig
     from gpr_odom.weights import save_weights
     from gpr_preproc.config import PreprocConfig
-    from gpr_sim.benchmark import BenchmarkSequence, load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.benchmark import BenchmarkSequence, ensure_folders, load_benchmark
     from gpr_training.odom.config import LabelConfig, TrainConfig
     from gpr_training.odom.dataset import load_pairs
-    from gpr_training.odom.train import assemble, train_odomnet, validation_sequences
+    from gpr_training.odom.train import assemble, train_odomnet
+    from gpr_training.splits import validation_sequences
 
     folders = []
     for site in SITES:
         extra = [BenchmarkSequence(site, 200 + i, 80.0, "train") for i in range(args.train_extra)]
         # the extra ones first: the benchmark's last sequences per site stay the validation ones
-        for entry in extra + load_benchmark().select(split="train", site=site):
-            where = args.extra_dir if entry.seed >= 200 else args.data_dir
-            folder = where / sequence_name(entry.config())
-            folders.append(folder if folder.is_dir() else simulate_to(where, entry.config()))
+        folders += ensure_folders(extra, args.extra_dir, say=_say)
+        folders += ensure_folders(load_benchmark().select(split="train", site=site), args.data_dir, say=_say)
     shipped = args.recipe == "shipped"
     train_base = TrainConfig(time_budget_s=args.time_budget, **(SHIPPED_RECIPE if shipped else {}))
     tcfg = _with_overrides(train_base, args.set, "--set")
@@ -186,16 +188,13 @@ def roughness(windows: np.ndarray) -> np.ndarray:
 def load_test_split(data_dir: Path, threshold: float) -> list[TestSequence]:
     from gpr_eval.pipeline import ModelPaths, prepare_sequence
     from gpr_preproc.config import PreprocConfig
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
     from gpr_sim.truth import load_truth, truth_path
     from gpr_training.saliency.labels import reflector_snr
 
     out = []
-    for entry in load_benchmark().select(split="test"):
-        folder = data_dir / sequence_name(entry.config())
-        if not folder.is_dir():
-            sys.exit(f"{folder}: missing (gpr-loc simulate --benchmark test --out {data_dir})")
+    entries = load_benchmark().select(split="test")
+    for entry, folder in zip(entries, ensure_folders(entries, data_dir, say=_say), strict=True):
         prepared = prepare_sequence(folder, paths=ModelPaths(), variants=("hvs",))
         t = prepared.pairs
         ok = t.valid & np.isfinite(t.true_m)
@@ -326,10 +325,11 @@ def compare(split: list[TestSequence], models: dict[str, dict[str, np.ndarray]])
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python bench/bench_odom_bias.py", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python analyses/odom_bias.py", description=__doc__.split("\n\n")[0])
     p.add_argument("--weights", type=Path, nargs="+", default=[None], metavar="FILE",
                    help="GPR-OdomNet weights (default: the shipped ones); several are also compared")
-    p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), help="benchmark sequences")
+    p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"),
+                   help="benchmark sequences, generated there when missing (default data/benchmark)")
     p.add_argument("--train-extra", type=int, default=None, metavar="N",
                    help="train first, with N extra sequences per site (0: the benchmark's training split alone)")
     p.add_argument("--extra-dir", type=Path, default=Path("data/extra"), help="where the extra sequences go")

@@ -1,8 +1,8 @@
 """Analysis: does GPR-OdomNet read the speed, or its prior? Its response to the same ground passed faster or slower.
 
-Run (from the repository root; the benchmark's test split in ``--data-dir``):
+Run (from the repository root; the benchmark's test split in ``--data-dir``, generated there when missing):
 
-    python bench/bench_odom_gain.py [--weights FILE] [--factors 0.7 1.4]
+    python analyses/odom_gain.py [--weights FILE] [--factors 0.7 1.4]
 
 Every test pair is cut again from its sequence's trace stream (`gpr_training.odom.dataset.SequencePairs.recut`, the
 training sampler's resampling, with its noise top-up), centred on the same place, with the traces resampled
@@ -32,24 +32,34 @@ MOVING_M = 0.10
 """Pairs whose true distance is above this [m] enter the gain."""
 
 
+def pair_gains(true_m: np.ndarray, est_m: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Per pair kept by ``ok`` (N,): the change of the estimate over the change of the truth between the lowest and
+    the highest speed factor; ``true_m`` and ``est_m`` (F, N) [m], the factors in increasing order (1: a reader of
+    the speed, 0: a reader of its prior)."""
+    return (est_m[-1] - est_m[0])[ok] / (true_m[-1] - true_m[0])[ok]
+
+
+def native_slope(true_m: np.ndarray, est_m: np.ndarray) -> float:
+    """The least-squares slope of the estimate (N,) on the truth (N,)."""
+    return float(np.polyfit(true_m, est_m, 1)[0])
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped ones)")
-    p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), help="benchmark sequences")
+    p.add_argument("--data-dir", type=Path, default=Path("data/benchmark"),
+                   help="benchmark sequences, generated there when missing (default data/benchmark)")
     p.add_argument("--factors", type=float, nargs=2, default=(0.7, 1.4), metavar=("LOW", "HIGH"),
                    help="speed factors around 1 (default 0.7 1.4)")
     args = p.parse_args(argv)
 
     from gpr_odom.inference import OdomEstimator
     from gpr_preproc.config import PreprocConfig
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
     from gpr_training.odom.dataset import load_pairs
 
-    folders = [args.data_dir / sequence_name(e.config()) for e in load_benchmark().select(split="test")]
-    missing = [f for f in folders if not f.is_dir()]
-    if missing:
-        sys.exit(f"{missing[0]}: missing (gpr-loc simulate --benchmark test --out {args.data_dir})")
+    folders = ensure_folders(load_benchmark().select(split="test"), args.data_dir,
+                             say=lambda line: print(line, file=sys.stderr))
     factors = (args.factors[0], 1.0, args.factors[1])
     pc = PreprocConfig()
     rng = np.random.default_rng(0)
@@ -67,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         e = np.array([est.estimate_batch(c[0], c[1])[0] for c in cut])
         ok = np.logical_and.reduce([c[3] for c in cut]) & sp.labels.valid & (np.abs(sp.labels.dist_m) > MOVING_M)
         rows[sp.site].append(np.concatenate([d[:, ok], e[:, ok]]))
-        gains[sp.site].append((e[2] - e[0])[ok] / (d[2] - d[0])[ok])
+        gains[sp.site].append(pair_gains(d, e, ok))
         moving = sp.labels.valid & (np.abs(sp.labels.dist_m) > MOVING_M)
         native[sp.site].append(np.stack([d[1][moving], e[1][moving]]))
     print(f"\n{'site':8s} {'pairs':>6s} " + " ".join(f"{'f=' + format(f, 'g') + ' true/est':>16s}" for f in factors)
@@ -79,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         g = np.concatenate(gains[site])
         cells = " ".join(f"{m[i]:7.3f} / {m[i + 3]:6.3f}" for i in range(3))
         true, est = np.concatenate(native[site], axis=1)
-        slope = np.polyfit(true, est, 1)[0]
+        slope = native_slope(true, est)
         print(f"{site:8s} {g.size:6d} {cells} {np.median(g):12.2f} {np.quantile(g, 0.25):6.2f} "
               f"{np.quantile(g, 0.75):6.2f} {slope:13.2f}")
     return 0

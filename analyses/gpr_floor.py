@@ -1,7 +1,7 @@
 """Analysis: how much of the GPR odometry error no reader can remove (pairs with nothing under the track).
 
-Run (from the repository root): ``python bench/bench_gpr_floor.py [--split val|test] [--weights W]``
-(the benchmark split, generated into data/benchmark when missing).
+Run (from the repository root): ``python analyses/gpr_floor.py [--split val|test] [--weights W]``
+(the benchmark split, generated into ``--data-dir`` when missing).
 
 A B-scan pair can show the speed only through the echoes of reflectors the antenna passes (points,
 pipes, rebar; planar interfaces look the same at every speed). The truth sidecar holds each trace's
@@ -37,7 +37,6 @@ import numpy as np
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
 STANDING_M = 0.01
-DATA_DIR = Path("data/benchmark")
 
 
 def pair_snr(truth: dict, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray, half_window: int) -> np.ndarray:
@@ -69,27 +68,30 @@ def wave_speed_bias(truth: dict, site_speed_mpns: float) -> float:
     return float(np.sum(d * site_speed_mpns / v) / max(float(np.sum(d)), 1e-12) - 1.0)
 
 
-def main() -> int:
+def _say(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--split", choices=("val", "test"), default="val", help="benchmark split (default val)")
     parser.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped)")
+    parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"),
+                        help="benchmark sequences, generated there when missing (default data/benchmark)")
     parser.add_argument("--empty-snr", type=float, default=1.0, help="matched-filter SNR of a pair's reflector "
                         "echoes below which it counts as empty (default 1)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
 
     from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS
     from gpr_odom.inference import OdomEstimator
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
     from gpr_sim.truth import truth_path
     from gpr_training.odom.dataset import load_pairs
 
     rows: dict[str, list[np.ndarray]] = {}
     scale_floor: dict[str, list[float]] = {}
-    for entry in load_benchmark().select(split=args.split):
-        folder = DATA_DIR / sequence_name(entry.config())
-        if not (folder.is_dir() and truth_path(folder).is_file()):
-            folder = simulate_to(DATA_DIR, entry.config(), overwrite=folder.exists())
+    entries = load_benchmark().select(split=args.split)
+    for entry, folder in zip(entries, ensure_folders(entries, args.data_dir, say=_say), strict=True):
         sp, = load_pairs([folder])
         ok = sp.labels.valid
         with np.load(truth_path(folder)) as z:

@@ -1,8 +1,8 @@
 """Analysis: what GPR quality the fusion graph needs to cut the wheel encoder's drift.
 
-Run: ``python bench/bench_gpr_oracle.py [--split val] [--biases 0 0.01 0.03 0.05] [--noises 0 0.05 0.1]
+Run: ``python analyses/gpr_oracle.py [--split val] [--biases 0 0.01 0.03 0.05] [--noises 0 0.05 0.1]
 [--graph old:wheel_scale_state=false --graph new:wheel_scale_state=true] [--out /tmp/oracle.json]``
-(from the repository root; the benchmark's test split, or ``--split``, generated into data/benchmark
+(from the repository root; the benchmark's test split, or ``--split``, generated into ``--data-dir``
 when missing).
 
 Every sequence is prepared once (preprocessing and both networks; cached in ``--cache``).
@@ -39,14 +39,9 @@ def _parse_graph(text: str) -> tuple[str, dict[str, object]]:
 
 
 def _split_folders(data_dir: Path, split: str) -> list[Path]:
-    from gpr_sim.benchmark import load_benchmark
-    from gpr_sim.sequence import sequence_name, simulate_to
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
 
-    out = []
-    for entry in load_benchmark().select(split=split):
-        folder = data_dir / sequence_name(entry.config())
-        out.append(folder if folder.is_dir() else simulate_to(data_dir, entry.config()))
-    return out
+    return ensure_folders(load_benchmark().select(split=split), data_dir, say=lambda line: print(line, file=sys.stderr))
 
 
 def _prepared(folders: list[Path], cache: Path) -> list:
@@ -109,7 +104,7 @@ def _run(prepared: list, config, mode: str) -> dict:  # noqa: ANN001 - PipelineC
     return {"weighted_ate_m": _weighted(ates), "sequences": per_seq, "resets": resets}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--biases", nargs="+", type=float, default=[0.0, 0.01, 0.03, 0.05])
     parser.add_argument("--noises", nargs="+", type=float, default=[0.0, 0.05, 0.1], metavar="M")
@@ -121,7 +116,7 @@ def main() -> None:
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"))
     parser.add_argument("--cache", type=Path, default=Path("/tmp/gpr_oracle_prepared.pkl"))
     parser.add_argument("--out", type=Path, default=Path("/tmp/gpr_oracle.json"))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
 
     from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import PipelineConfig

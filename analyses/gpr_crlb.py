@@ -1,6 +1,6 @@
 """Analysis: how well could any reader of the radar traces measure the cart's speed? (Cramer-Rao bound)
 
-Run (from the repository root): ``python bench/bench_gpr_crlb.py [--window 64]``
+Run (from the repository root): ``python analyses/gpr_crlb.py [--window 64]``
 
 For every test sequence of the benchmark it simulates the sequence again (deterministic per seed),
 renders the noise-free reflector echoes (points, pipes, rebar; not the planar interfaces, which look
@@ -94,10 +94,10 @@ def wheel_bias_pct(sequence) -> float:  # noqa: ANN001 - bag_convert.tables.CmuG
     return 100.0 * (np.abs(lab.wheel_m[ok]).sum() / np.abs(lab.dist_m[ok]).sum() - 1.0)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--window", type=int, default=64, help="traces per window (W); default 64")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
 
     from gpr_sim.benchmark import load_benchmark
     from gpr_sim.sequence import simulate

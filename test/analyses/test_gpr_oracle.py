@@ -1,0 +1,51 @@
+"""analyses/gpr_oracle.py: graph variants from the command line, Weighted-ATE per site, and on a 40 s generated
+sequence the reference rows (the wheel corrected) and an exact oracle against IMU+WE."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def oracle(load_analysis):
+    return load_analysis("gpr_oracle")
+
+
+def test_a_graph_variant_is_a_name_and_fusionconfig_fields_with_json_values(oracle):
+    assert oracle._parse_graph("default:") == ("default", {})
+    assert oracle._parse_graph("on:wheel_scale_state=true,smoother_lag_s=8") == (
+        "on", {"wheel_scale_state": True, "smoother_lag_s": 8})
+    assert oracle._parse_graph("off:wheel_scale_state=false") == ("off", {"wheel_scale_state": False})
+
+
+def test_weighted_ate_is_per_site_and_overall_weighted_by_track_length(oracle):
+    got = oracle._weighted([("nsh_b", 0.2, 100.0), ("nsh_b", 0.4, 300.0), ("gates_g", 1.0, 100.0)])
+    assert got == {"gates_g": 1.0, "nsh_b": pytest.approx(0.35), "overall": pytest.approx(0.48)}
+
+
+@pytest.mark.slow
+def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads(oracle, tmp_path, capsys):
+    from gpr_eval.config import EvalConfig
+    from gpr_eval.pipeline import PipelineConfig
+    from gpr_sim import SimConfig, simulate_to
+
+    folders = [simulate_to(tmp_path, SimConfig(site="nsh_b", seed=7, duration_s=40.0))]
+    prepared = oracle._prepared(folders, tmp_path / "cache.pkl")
+    assert "preparing" in capsys.readouterr().err
+    assert [p.name for p in oracle._prepared(folders, tmp_path / "cache.pkl")] == [folders[0].name]
+    assert "preparing" not in capsys.readouterr().err  # the second time from the cache
+    base = PipelineConfig()
+    raw = oracle._run(prepared, base, "imu_we")["weighted_ate_m"]
+    exact = oracle._run([oracle._wheel_corrected(p, exact=True) for p in prepared], base, "imu_we")["weighted_ate_m"]
+    ev = EvalConfig(gpr_source="oracle", oracle_bias=0.0, oracle_noise_m=0.0)
+    gpr = oracle._run(prepared, PipelineConfig(eval=ev), "continuous")["weighted_ate_m"]
+    assert set(raw) == {"nsh_b", "overall"} and raw["nsh_b"] == raw["overall"]
+    assert exact["overall"] < 0.5 * raw["overall"]
+    assert gpr["overall"] < raw["overall"]
+
+
+def test_its_help_names_the_oracle_grid_and_the_graph_variants(run_analysis):
+    result = run_analysis("gpr_oracle", "--help")
+    assert result.returncode == 0, result.stderr
+    for option in ("--biases", "--noises", "--graph NAME:FIELD=VALUE,...", "--split {val,test}", "--data-dir"):
+        assert option in result.stdout
