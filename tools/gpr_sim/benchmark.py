@@ -23,7 +23,7 @@ SPLITS = ("train", "val", "test")
 """train: what models learn from; val: what every choice is made on; test: only reported."""
 HELD_OUT_SPLITS = ("val", "test")
 MIN_TRAIN_S_PER_SITE = 900.0
-MIN_TEST_SEQUENCES = 3
+MIN_TEST_SEQUENCES = 6
 """Per site and held-out split (val, test)."""
 MIN_TEST_DURATION_S = 150.0
 MIN_TEST_TRAVEL_M = 60.0

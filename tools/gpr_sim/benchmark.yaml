@@ -6,7 +6,7 @@
 #
 # Rules, checked whenever the file is loaded (gpr_sim.benchmark.load_benchmark):
 #   - per site, the train sequences add up to at least 900 s (15 min);
-#   - per site, at least 3 validation and 3 test sequences, each at least 150 s long (the
+#   - per site, at least 6 validation and 6 test sequences, each at least 150 s long (the
 #     trajectory design keeps the cart moving so that 150 s always cover more than 60 m; a
 #     test checks it);
 #   - a (site, seed) pair appears only once, so no two splits share a subsurface.
@@ -14,7 +14,7 @@
 # or label rule is made on `val`; `test` is only reported (`gpr-loc evaluate --split val|test`).
 # The training split is many short sequences (12 x 80 s per site) rather than a few long ones:
 # every seed is a new subsurface, and an odometry network needs many to generalise to unseen ones.
-# The whole benchmark (6120 s of data) generates in well under 2 minutes on one core.
+# The whole benchmark (9360 s of data) generates in about a minute on one core.
 version: 1
 sites:
   gates_g:
@@ -35,10 +35,16 @@ sites:
       - {seed: 801, duration_s: 180}
       - {seed: 802, duration_s: 180}
       - {seed: 803, duration_s: 180}
+      - {seed: 804, duration_s: 180}
+      - {seed: 805, duration_s: 180}
+      - {seed: 806, duration_s: 180}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
       - {seed: 903, duration_s: 180}
+      - {seed: 904, duration_s: 180}
+      - {seed: 905, duration_s: 180}
+      - {seed: 906, duration_s: 180}
   nsh_b:
     train:
       - {seed: 101, duration_s: 80}
@@ -57,10 +63,16 @@ sites:
       - {seed: 801, duration_s: 180}
       - {seed: 802, duration_s: 180}
       - {seed: 803, duration_s: 180}
+      - {seed: 804, duration_s: 180}
+      - {seed: 805, duration_s: 180}
+      - {seed: 806, duration_s: 180}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
       - {seed: 903, duration_s: 180}
+      - {seed: 904, duration_s: 180}
+      - {seed: 905, duration_s: 180}
+      - {seed: 906, duration_s: 180}
   nsh_h:
     train:
       - {seed: 101, duration_s: 80}
@@ -79,7 +91,13 @@ sites:
       - {seed: 801, duration_s: 180}
       - {seed: 802, duration_s: 180}
       - {seed: 803, duration_s: 180}
+      - {seed: 804, duration_s: 180}
+      - {seed: 805, duration_s: 180}
+      - {seed: 806, duration_s: 180}
     test:
       - {seed: 901, duration_s: 180}
       - {seed: 902, duration_s: 180}
       - {seed: 903, duration_s: 180}
+      - {seed: 904, duration_s: 180}
+      - {seed: 905, duration_s: 180}
+      - {seed: 906, duration_s: 180}

@@ -26,7 +26,7 @@ def test_the_shipped_benchmark_meets_its_rules() -> None:
         assert sum(s.duration_s for s in bench.select(split="train", site=site)) >= 900.0
         for split in ("val", "test"):
             held_out = bench.select(split=split, site=site)
-            assert len(held_out) >= 3 and all(s.duration_s >= 150.0 for s in held_out)
+            assert len(held_out) >= 6 and all(s.duration_s >= 150.0 for s in held_out)
         seeds = [s.seed for s in bench.select(site=site)]
         assert len(seeds) == len(set(seeds))
 
