@@ -38,7 +38,7 @@ def test_every_validation_and_test_sequence_travels_at_least_60_m() -> None:
 
 def test_the_whole_benchmark_stays_small_enough_to_generate_quickly() -> None:
     total_s = sum(s.duration_s for s in load_benchmark().sequences)
-    assert total_s <= 8000.0
+    assert total_s <= 10000.0  # about a minute to generate on one core
 
 
 def test_a_benchmark_sequence_gives_its_generator_config() -> None:
@@ -56,8 +56,8 @@ def _doc() -> dict:
     [
         (lambda d: d["sites"]["nsh_b"]["train"].__delitem__(slice(1, None)),
          f"sites.nsh_b.train: {_doc()['sites']['nsh_b']['train'][0]['duration_s']:.0f} s, need >= 900 s"),
-        (lambda d: d["sites"]["gates_g"]["test"].pop(), "sites.gates_g.test: 2 sequences"),
-        (lambda d: d["sites"]["nsh_b"]["val"].pop(), "sites.nsh_b.val: 2 sequences"),
+        (lambda d: d["sites"]["gates_g"]["test"].pop(), "sites.gates_g.test: 5 sequences"),
+        (lambda d: d["sites"]["nsh_b"]["val"].pop(), "sites.nsh_b.val: 5 sequences"),
         (lambda d: d["sites"]["nsh_b"]["val"][0].update(seed=901), "seed 901 is used twice"),
         (lambda d: d["sites"]["nsh_h"].pop("val"), "must have exactly the splits train, val, test"),
         (lambda d: d["sites"]["nsh_h"]["test"][1].update(duration_s=100), "sites.nsh_h.test seed 902: 100 s"),

@@ -28,6 +28,8 @@ IMU_DT_NS = 5_000_000
 T0_NS = 1_700_000_000_000_000_000
 GPR_DELAY_NS = 2_500_000_000
 TARGET_P99_MS = 5.0
+FLAT_WINDOW_S = 300.0  # the first and the last 5 minutes of a run are compared
+FLAT_TOLERANCE = 0.2  # the last window's p99 at most 20 % above the first's
 
 
 def cart_profile(minutes: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -125,6 +127,7 @@ def run_once(data: dict[str, np.ndarray], config: Any) -> dict[str, Any]:  # noq
     next_gpr = 0
     wall_ms: list[float] = []
     cpu_ms: list[float] = []
+    t_s: list[float] = []
     errors_m: list[float] = []
     origin = None
     t_wall = time.perf_counter()
@@ -148,10 +151,12 @@ def run_once(data: dict[str, np.ndarray], config: Any) -> dict[str, Any]:  # noq
                 origin = (i, data["p"][i])
             wall_ms.append(up.stats.update_time_ms)
             cpu_ms.append(up.stats.update_cpu_ms)
+            t_s.append((up.stats.t_ns - int(t_ns[0])) * 1e-9)
             errors_m.append(float(np.linalg.norm(up.estimate.p_odom_m - (data["p"][i] - origin[1]))))
     counters = est.counters
     return {
-        "wall_ms": wall_ms, "cpu_ms": cpu_ms, "final_error_m": errors_m[-1], "max_error_m": float(max(errors_m)),
+        "wall_ms": wall_ms, "cpu_ms": cpu_ms, "t_s": t_s,
+        "final_error_m": errors_m[-1], "max_error_m": float(max(errors_m)),
         "gpr_used": int(counters["gpr_used"]), "gpr_too_late": int(counters["gpr_too_late"]),
         "timer_keyframes": int(counters["keyframes_timer"]), "resets": int(counters["resets"]),
         "run_wall_s": time.perf_counter() - t_wall,
@@ -182,6 +187,18 @@ def tenth_means_ms(per_update_ms: np.ndarray) -> tuple[float, float]:
             float(np.median(per_update_ms[:, -tenth:].mean(axis=1))))
 
 
+def window_p99_ms(per_update_ms: np.ndarray, t_s: np.ndarray, window_s: float = FLAT_WINDOW_S,
+                  ) -> tuple[float, float] | None:
+    """The p99 [ms] of the updates of the run's first and of its last `window_s` seconds, (R, N) with their
+    stamps (N,) [s since the run's start] -> medians over the repeats; None for a run shorter than two windows."""
+    t = np.asarray(t_s)
+    if t.size == 0 or t[-1] < 2 * window_s:
+        return None
+    first, last = t <= window_s, t >= t[-1] - window_s
+    return (float(np.median(np.percentile(per_update_ms[:, first], 99, axis=1))),
+            float(np.median(np.percentile(per_update_ms[:, last], 99, axis=1))))
+
+
 def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, Any]:
     """Figures: update-time summaries (wall, CPU) [ms], first/last 10 % means, context, the p99 verdicts."""
     repeats = options.repeats_or(DEFAULT_REPEATS)
@@ -207,6 +224,11 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
         f"{r['resets']}; {np.median([x['run_wall_s'] for x in runs]):.1f} s per repeat; load average before "
         + " ".join(f"{x:.2f}" for x in load_before))
     targets = {f"{clock}_p99_ms": verdict(updates.median(clock, "p99"), TARGET_P99_MS) for clock in ("wall", "cpu")}
+    flat = window_p99_ms(updates.cpu_ms, np.asarray(runs[0]["t_s"][:n]))
+    if flat is not None:
+        targets["cpu_p99_last_over_first_5min"] = verdict(flat[1] / flat[0], 1.0 + FLAT_TOLERANCE)
+        say(f"  p99 (cpu) over the first / last 5 minutes: {flat[0]:.3f} / {flat[1]:.3f} ms "
+            f"(ratio {flat[1] / flat[0]:.2f}, target <= {1.0 + FLAT_TOLERANCE:.1f})")
     say("  " + "; ".join(f"target p99 < {TARGET_P99_MS:g} ms ({k.split('_')[0]}): {v['value']:.3f} ms, "
                          f"{'met' if v['met'] else 'NOT met'}" for k, v in targets.items()))
     return {
@@ -214,6 +236,7 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
         "set": list(options.fusion_set), "repeats": repeats, "updates": n, "update": updates.summary(),
         "first10_mean_ms": {"wall": first_wall, "cpu": first_cpu},
         "last10_mean_ms": {"wall": last_wall, "cpu": last_cpu},
-        "context": {k: v for k, v in r.items() if k not in ("wall_ms", "cpu_ms")},
+        "p99_first_last_5min_cpu_ms": list(flat) if flat is not None else None,
+        "context": {k: v for k, v in r.items() if k not in ("wall_ms", "cpu_ms", "t_s")},
         "load_average_before": load_before, "targets": targets,
     }

@@ -29,8 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"results folder (default {evaluate.DEFAULT_OUT})")
     parser.add_argument("--data-dir", type=Path, default=evaluate.DEFAULT_DATA_DIR,
                         help=f"where the test split is, generated when missing (default {evaluate.DEFAULT_DATA_DIR})")
-    parser.add_argument("--online-rate", type=float, default=2.0,
-                        help="replay speed of the online check (default 2)")
+    parser.add_argument("--online-rate", type=float, default=3.0,
+                        help="replay speed of the online check (default 3: the whole demo stays under 10 minutes "
+                        "on 2 cores; the graph keeps up at 5x)")
     parser.add_argument("--readme", type=Path, default=Path("README.md"),
                         help="README whose results block is rewritten (default README.md)")
     parser.add_argument("--no-readme", action="store_true", help="leave the README alone")

@@ -117,3 +117,14 @@ def test_every_stage_has_a_module_with_its_default_repeats():
     for name in STAGES:
         module = importlib.import_module(f"gpr_eval.stages.{name}")
         assert module.DEFAULT_REPEATS >= 1 and callable(module.run)
+
+
+def test_the_flatness_check_compares_the_p99_of_the_first_and_the_last_five_minutes():
+    import numpy as np
+
+    from gpr_eval.stages.fusion import window_p99_ms
+
+    t_s = np.arange(0.0, 900.0, 0.1)  # a 15-minute run at 10 Hz
+    times_ms = np.where(t_s > 600.0, 2.0, 1.0)[None, :]  # the last 5 minutes twice as slow
+    assert window_p99_ms(times_ms, t_s) == (1.0, 2.0)
+    assert window_p99_ms(times_ms, t_s[:5000]) is None  # 500 s: shorter than two windows
