@@ -43,6 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--split", choices=HELD_OUT_SPLITS, default="test",
                         help="the benchmark split evaluated when no folders are given: val, on which every choice "
                         "is made, or test, which is only reported (default test)")
+    parser.add_argument("--per-site", type=int, default=None, metavar="N",
+                        help="only the first N sequences of each site of the split (default: all; 3 gives the "
+                        "validation or test split of the releases before it grew to 6 x 180 s per site)")
     parser.add_argument("--benchmark", type=Path, default=None, metavar="FILE",
                         help="benchmark definition whose split is evaluated (default: gpr_sim's)")
     parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR, metavar="DIR",
@@ -92,20 +95,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
-    from gpr_sim.benchmark import ensure_folders, load_benchmark
+def split_entries(args: argparse.Namespace) -> list:
+    """The benchmark split's sequences, the first `--per-site` of each site when given."""
+    from gpr_sim.benchmark import load_benchmark
 
     entries = load_benchmark(args.benchmark).select(split=args.split)
-    return ensure_folders(entries, args.data_dir, say=lambda line: print(line, file=sys.stderr))
+    if args.per_site is None:
+        return entries
+    taken: dict[str, int] = {}
+    out = []
+    for entry in entries:
+        taken[entry.site] = taken.get(entry.site, 0) + 1
+        if taken[entry.site] <= args.per_site:
+            out.append(entry)
+    return out
+
+
+def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
+    from gpr_sim.benchmark import ensure_folders
+
+    return ensure_folders(split_entries(args), args.data_dir, say=lambda line: print(line, file=sys.stderr))
 
 
 def _sweep(args: argparse.Namespace, folders: list[Path], config, paths) -> list[dict]:  # noqa: ANN001
     """The wheel sweep over the benchmark split's sequences (`gpr_eval.sweep`)."""
     from gpr_eval.batch import run_jobs
     from gpr_eval.sweep import sweep_job, sweep_table
-    from gpr_sim.benchmark import load_benchmark
 
-    cfgs = [entry.config() for entry in load_benchmark(args.benchmark).select(split=args.split)]
+    cfgs = [entry.config() for entry in split_entries(args)]
     rows = run_jobs(sweep_job, [(f, c, config, paths) for f, c in zip(folders, cfgs, strict=True)],
                     names=[f.name for f in folders], jobs=args.jobs, progress=not args.no_progress,
                     desc="wheel sweep")
@@ -128,6 +145,8 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError("--sweep: runs on a benchmark split (it regenerates each sequence's wheel), not on folders")
     if args.online_rate <= 0:
         raise ConfigError(f"--online-rate {args.online_rate}: must be positive")
+    if args.per_site is not None and args.per_site < 1:
+        raise ConfigError(f"--per-site {args.per_site}: must be at least 1")
     ev = EvalConfig(gate_variant=args.gate, gpr_latency_s=args.gpr_latency,
                     model_based_reader=not args.no_model_based_reader, final_trajectory=args.final_trajectory,
                     references=not args.no_references)

@@ -136,3 +136,18 @@ def test_evaluate_refuses_a_readme_without_the_results_block(inputs, tmp_path: P
     with pytest.raises(ResultsError, match="no results block"):
         run([str(folder), "--out", str(tmp_path / "e"), "--modes", "imu_we", "--no-plots", "--no-progress",
              "--odom-weights", str(odom), "--saliency-weights-dir", str(gates), "--readme", str(readme)])
+
+
+def test_per_site_takes_the_first_sequences_of_each_site_of_the_split_and_refuses_zero():
+    from gpr_common.errors import ConfigError
+    from gpr_sim.benchmark import load_benchmark
+
+    parser = argparse.ArgumentParser()
+    evaluate.add_arguments(parser)
+    taken = evaluate.split_entries(parser.parse_args(["--split", "val", "--per-site", "3"]))
+    every = load_benchmark().select(split="val")
+    for site in ("gates_g", "nsh_b", "nsh_h"):
+        assert [e for e in taken if e.site == site] == [e for e in every if e.site == site][:3]
+    assert len(evaluate.split_entries(parser.parse_args(["--split", "val"]))) == len(every)
+    with pytest.raises(ConfigError, match="--per-site 0: must be at least 1"):
+        run(["--per-site", "0", "--no-progress"])
