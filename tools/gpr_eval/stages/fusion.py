@@ -224,13 +224,13 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
         f"{r['resets']}; {np.median([x['run_wall_s'] for x in runs]):.1f} s per repeat; load average before "
         + " ".join(f"{x:.2f}" for x in load_before))
     targets = {f"{clock}_p99_ms": verdict(updates.median(clock, "p99"), TARGET_P99_MS) for clock in ("wall", "cpu")}
-    flat = window_p99_ms(updates.cpu_ms, np.asarray(runs[0]["t_s"][:n]))
-    if flat is not None:
-        targets["cpu_p99_last_over_first_5min"] = verdict(flat[1] / flat[0], 1.0 + FLAT_TOLERANCE)
-        say(f"  p99 (cpu) over the first / last 5 minutes: {flat[0]:.3f} / {flat[1]:.3f} ms "
-            f"(ratio {flat[1] / flat[0]:.2f}, target <= {1.0 + FLAT_TOLERANCE:.1f})")
     say("  " + "; ".join(f"target p99 < {TARGET_P99_MS:g} ms ({k.split('_')[0]}): {v['value']:.3f} ms, "
                          f"{'met' if v['met'] else 'NOT met'}" for k, v in targets.items()))
+    flat = window_p99_ms(updates.cpu_ms, np.asarray(runs[0]["t_s"][:n]))
+    if flat is not None:
+        v = targets["cpu_p99_last_over_first_5min"] = verdict(flat[1] / flat[0], 1.0 + FLAT_TOLERANCE)
+        say(f"  p99 (cpu) over the first / last 5 minutes: {flat[0]:.3f} / {flat[1]:.3f} ms: ratio {v['value']:.2f}, "
+            f"target < {v['target']:.1f}, {'met' if v['met'] else 'NOT met'}")
     return {
         "minutes": options.minutes, "seed": seed, "core": core, "use_gpr": config.use_gpr,
         "set": list(options.fusion_set), "repeats": repeats, "updates": n, "update": updates.summary(),
