@@ -1,8 +1,8 @@
 """The few fields the graph reads from its sensor messages, straight from the CDR bytes.
 
-rclpy's deserialisation of a sensor_msgs/Imu took 110 us on this machine, of a nav_msgs/Odometry
-120 us; reading the stamp and the used fields with `struct` takes ~3 us. At 5x replay that is the
-difference between 11 % of a core for the IMU stream alone and a fraction of a percent.
+rclpy's deserialisation of a whole message costs tens of times more than reading the stamp and the used fields
+with `struct`; at 5x replay that is a sizeable share of a core for the IMU stream alone (docs/DESIGN.md,
+section 4.9).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Polled subscriptions: the node takes their messages itself, in batches, when it chooses.
 
-rclpy costs ~0.2 ms of executor work per wake-up. A subscription the executor waits on wakes the
-node once per message (1000 IMU messages a second at 5x replay); a polled one is read by a timer
-or at the moment its data is needed, every waiting message at once.
+Each executor wake-up costs rclpy a fraction of a millisecond (docs/DESIGN.md, section 4.9). A subscription the
+executor waits on wakes the node once per message (1000 IMU messages a second at 5x replay); a polled one is read by
+a timer or at the moment its data is needed, every waiting message at once.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ style); everything the graph produces is reliable.
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: Subscriptions to sensor streams (/gpr/trace, /imu/data, /wheel/odometry): 10 s of IMU at 200 Hz, so a
-#: 1 s burst at 10x the rate waits in the queue instead of being lost (a 1000 deep queue lost ~10 % of one).
+#: 1 s burst at 10x the rate waits in the queue instead of being lost (docs/DESIGN.md, section 4.9).
 SENSOR_QOS = QoSProfile(depth=2000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 #: Outputs of the graph (/odometry, /diagnostics): reliable, volatile (what a default subscriber asks for).

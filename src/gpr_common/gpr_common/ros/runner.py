@@ -2,7 +2,7 @@
 
 `rclpy.init` without rclpy's signal handlers; SIGINT/SIGTERM set a flag; the executor spins
 in short slices until the flag; then the node is destroyed and the context shut down. The
-stock `rclpy.spin` + `KeyboardInterrupt` pattern crashed in 2 of 6 runs (field notes).
+stock `rclpy.spin` + `KeyboardInterrupt` pattern crashed on shutdown (docs/DESIGN.md, section 4.9).
 """
 
 from __future__ import annotations

@@ -9,16 +9,14 @@ node drops before the estimator sees it: a stamp unset (0) or far ahead of the n
 (``stamp_unset``, ``stamp_future``: `gpr_common.stamps`), which the estimator would take for a
 clock that jumped.
 
-Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions
-sit in a callback group the executor never waits on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
-message waiting on either and feeds them to the estimator merged by stamp (each stream in its
-own arrival order). rclpy costs ~0.2 ms of executor work per wake-up; woken per message (1000
-IMU messages a second at 5x replay) the node needed 40 % of a core and fell seconds behind when
-the machine was loaded. The keyframe timer takes the waiting messages too before it looks at
-the clock, so a timer keyframe is made only when no IMU message is waiting: otherwise, with the
-node behind, the /clock subscription (depth 1, always the newest time) ran ahead of the queued
-IMU, the timer made keyframes at /clock and every queued sample became `imu_late` (5x replay:
-3135 of 6000).
+Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions sit in a
+callback group the executor never waits on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
+message waiting on either and feeds them to the estimator merged by stamp (each stream in its own arrival
+order): woken per message (1000 IMU messages a second at 5x replay) the node fell seconds behind on a loaded
+machine (docs/DESIGN.md, section 4.9). The keyframe timer takes the waiting messages too before it looks at
+the clock, so a timer keyframe is made only when no IMU message is waiting: otherwise, with the node behind,
+the /clock subscription (depth 1, always the newest time) ran ahead of the queued IMU, the timer made
+keyframes at /clock and the queued samples became `imu_late`.
 
 Both sensor subscriptions are raw: the node reads the few fields it uses (stamp, specific force,
 rate; stamp, forward speed, its variance) straight from the CDR bytes (`gpr_common.ros.cdr`).
