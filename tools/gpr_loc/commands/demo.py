@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Reproduce the paper's tables on the public test split (offline, all three modes), replay one test "
         "sequence through the node graph in every mode (online check), print Table II and rewrite the README's "
-        "results section. About 10 minutes on 2 cores."
+        "results section. About 8 minutes on 2 cores."
     )
     parser.add_argument("--out", type=Path, default=evaluate.DEFAULT_OUT,
                         help=f"results folder (default {evaluate.DEFAULT_OUT})")
