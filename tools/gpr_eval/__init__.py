@@ -7,7 +7,9 @@
 Modules: `pipeline` (one folder, three modes), `feed` (what the fusion node receives, and
 when), `pairs` (B-scan pairs: emission, direction, GPR observations), `ate` (ATE, Weighted-ATE,
 track length), `report` (results.json, markdown tables), `plots`, `batch` (many folders in
-worker processes), `online_check` (the same sequence through the launched graph), `bench`.
+worker processes), `online_check` (the same sequence through the launched graph), `sweep` (the
+wheel sweep), `consistency` (GPR NEES), `trajectories` (lateral steps, TUM files), `bench` (the
+pipeline's and the graph's speed), `timing` and `stages` (the components' timing benchmarks).
 No module here imports rclpy.
 """
 
