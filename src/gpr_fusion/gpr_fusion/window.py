@@ -95,6 +95,13 @@ class RunHistory:
         self.keyframes: list[tuple[int, int]] = []
         self.frozen = gtsam.Values()
 
+    def freeze(self, row: tuple[int, np.ndarray, np.ndarray, np.ndarray], values: gtsam.Values | None) -> None:
+        """Keep a keyframe that leaves the window: its row (t_ns, position, quat_xyzw, velocity) and, when
+        recording, its estimate."""
+        self.rows.append(*row)
+        if values is not None:
+            self.frozen.insert(values)
+
     def add(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, k: int, t_ns: int) -> None:
         if self.record:
             for n in range(graph.size()):
@@ -123,9 +130,7 @@ class SmootherWindow:
         first."""
         while self.rows and self.rows[0][2] < cutoff_s:
             t_ns, index, _ = self.rows.pop(0)
-            history.rows.append(*self.read(index, t_ns))
-            if history.record:
-                history.frozen.insert(self.state_values(index))
+            history.freeze(self.read(index, t_ns), self.state_values(index) if history.record else None)
 
     def update(
         self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, k: int, t_s: float,

@@ -162,13 +162,10 @@ def _online(args: argparse.Namespace) -> list[dict]:
     from gpr_eval.bench import online_benchmark
     from gpr_eval.online_check import write_graph_params
     from gpr_eval.pipeline import PipelineConfig
-    from gpr_sim import SimConfig, sequence_name, simulate_to
+    from gpr_sim.benchmark import BenchmarkSequence, ensure_folders
 
-    data = args.out / "data"
-    cfg = SimConfig(site=args.site, seed=args.seed, duration_s=args.duration)
-    folder = data / sequence_name(cfg)
-    if not folder.is_dir():
-        folder = simulate_to(data, cfg)
+    entry = BenchmarkSequence(site=args.site, seed=args.seed, duration_s=args.duration, split="bench")
+    (folder,) = ensure_folders([entry], args.out / "data")
     bag = default_bag_path(folder)
     if not (bag / "metadata.yaml").is_file():
         convert_sequence(folder, bag, overwrite=bag.exists(), progress=False)
