@@ -8,7 +8,8 @@ when missing).
 Every sequence is prepared once (preprocessing and both networks; cached in ``--cache``).
 Then, per graph variant (``NAME:field=value,...`` over `FusionConfig`), it runs IMU+WE once and
 continuous fusion with every oracle (``EvalConfig.gpr_source: oracle``: each pair's total-station
-label times ``1 + bias`` plus white noise of std ``noise``, reported with that variance), plus
+label times ``1 + bias`` plus white noise of std ``noise``, reported with that variance, or with
+``--oracle-variance calibrated`` with its bias in the variance too: `gpr_eval.pairs.oracle_pairs`), plus
 continuous and intermittent fusion with the network's distances. Two reference rows bound the
 wheel's share of the drift: IMU+WE with the wheel's (hidden, synthetic) radius error removed, and
 with the wheel reading the true forward speed.
@@ -110,6 +111,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--noises", nargs="+", type=float, default=[0.0, 0.05, 0.1], metavar="M")
     parser.add_argument("--graph", action="append", default=None, metavar="NAME:FIELD=VALUE,...",
                         help="a fusion graph variant (repeatable; default: the current defaults, 'default:')")
+    parser.add_argument("--oracle-variance", nargs="+", choices=("claimed", "calibrated"), default=["claimed"],
+                        help="what variance the oracles report (EvalConfig.oracle_variance); each one is a grid "
+                        "(default claimed)")
     parser.add_argument("--no-network", action="store_true", help="skip the network rows")
     parser.add_argument("--no-reference", action="store_true", help="skip the wheel-corrected reference rows")
     parser.add_argument("--split", choices=("val", "test"), default="test", help="benchmark split (default test)")
@@ -146,11 +150,14 @@ def main(argv: list[str] | None = None) -> None:
         if not args.no_network:
             for mode in ("continuous", "intermittent"):
                 row(graph, "network", mode, _run(prepared, base, mode))
-        for bias in args.biases:
-            for noise in args.noises:
-                ev = EvalConfig(gpr_source="oracle", oracle_bias=bias, oracle_noise_m=noise)
-                row(graph, "oracle", "continuous", _run(prepared, PipelineConfig(eval=ev, fusion=fusion),
-                                                         "continuous"), bias=bias, noise_m=noise)
+        for variance in args.oracle_variance:
+            for bias in args.biases:
+                for noise in args.noises:
+                    ev = EvalConfig(gpr_source="oracle", oracle_bias=bias, oracle_noise_m=noise,
+                                    oracle_variance=variance)
+                    source = "oracle" if variance == "claimed" else "oracle_c"
+                    row(graph, source, "continuous", _run(prepared, PipelineConfig(eval=ev, fusion=fusion),
+                                                           "continuous"), bias=bias, noise_m=noise)
         print(f"({graph}: {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     args.out.write_text(json.dumps({"rows": rows}, indent=1))
     print(f"wrote {args.out}")

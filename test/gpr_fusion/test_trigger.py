@@ -28,6 +28,19 @@ def test_the_count_trigger_fires_on_the_nth_sample_and_restarts():
     assert fired == [3, 6, 9]
 
 
+def test_the_samples_still_to_come_count_down_to_one_before_the_keyframe_and_are_unknown_before_the_first():
+    trigger = KeyframeTrigger(imu_samples=3, interval_ns=100 * MS)
+    assert trigger.samples_to_keyframe is None
+    trigger.restart(0)
+    left = [trigger.samples_to_keyframe]
+    for _ in range(3):
+        trigger.count_imu()
+        left.append(trigger.samples_to_keyframe)
+    assert left == [3, 2, 1, 0]
+    trigger.restart(15 * MS)
+    assert trigger.samples_to_keyframe == 3
+
+
 def test_the_timer_fires_once_the_interval_has_elapsed_since_the_last_keyframe():
     trigger = KeyframeTrigger(imu_samples=20, interval_ns=100 * MS)
     trigger.restart(1_000 * MS)

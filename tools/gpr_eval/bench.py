@@ -1,7 +1,10 @@
 """Speed of the offline pipeline and of the online graph (`gpr-loc bench`).
 
-Offline: the folders are evaluated in ``jobs`` worker processes (`gpr_eval.batch`); the
-real-time factor in total is data seconds / wall seconds, per stage data seconds / the
+Offline, per mode (`mode_benchmark`): the pipeline the graph runs in one mode (read, preprocess, the networks
+that mode needs, fusion, the final batch solve, the ATE) over the folders in ``jobs`` worker processes, with
+nothing the evaluation adds for its tables (no ceilings, no model-based reader, no ablation gates). The whole
+evaluation (`offline_benchmark`): every mode, the ceilings, the model-based reader and the ablations, as `gpr-loc
+evaluate` runs them. Real-time factors: data seconds / wall seconds in total, per stage data seconds / the
 stage's seconds summed over the sequences (each worker times its own stages).
 
 Online: one bag is replayed through the launched graph (`gpr_graph.online.run_online`) with two
@@ -18,6 +21,7 @@ observers beside it:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import signal
@@ -45,6 +49,43 @@ RECEIVERS = {
 #: Who publishes the graph's own links (the diagnostics key is "published TOPIC").
 LINK_PUBLISHERS = {"/gpr/bscan_pair": "gpr_preproc", "/gpr/saliency": "gpr_saliency", "/gpr/velocity": "gpr_odom"}
 _STARTED = re.compile(r"started (\S+) \(pid (\d+)")
+
+
+#: The networks the graph runs in each mode: GPR-OdomNet, and whether the gate decides which pairs are fused.
+MODE_NETWORKS = {"imu_we": (False, False), "continuous": (True, False), "intermittent": (True, True)}
+
+
+def mode_job(folder: Path, config: PipelineConfig, paths: ModelPaths, mode: str):  # noqa: ANN201 - SequenceResult
+    """One sequence through the pipeline of ``mode`` alone (a module-level function for the worker processes)."""
+    from gpr_eval.pipeline import evaluate_prepared, prepare_sequence
+
+    odometry, gated = MODE_NETWORKS[mode]
+    variants = (config.eval.gate_variant,) if gated else ()
+    prepared = prepare_sequence(folder, config, paths, variants=variants, odometry=odometry)
+    return evaluate_prepared(prepared, config, modes=(mode,))
+
+
+def mode_benchmark(
+    folders: Sequence[Path], config: PipelineConfig, paths: ModelPaths, *, jobs: int = 2, progress: bool = False
+) -> dict[str, dict[str, Any]]:
+    """Per mode of `MODE_NETWORKS`: the real-time factor of its pipeline over ``folders`` on ``jobs`` workers
+    (wall time from the first worker's start to the last result, so process start-up counts)."""
+    from gpr_eval.batch import run_jobs, run_seconds
+
+    lean = config.eval.replace(references=False, model_based_reader=False)
+    config = dataclasses.replace(config, eval=lean)
+    out: dict[str, dict[str, Any]] = {}
+    for mode in MODE_NETWORKS:
+        t0 = time.perf_counter()
+        results = run_jobs(mode_job, [(Path(f), config, paths, mode) for f in folders],
+                           names=[Path(f).name for f in folders], jobs=jobs, progress=progress, desc=mode)
+        wall_s = time.perf_counter() - t0
+        skipped = sorted({m for r in results for m in r.skipped})
+        data_s, cpu_s, stages = run_seconds(results)
+        out[mode] = {"data_s": data_s, "wall_s": wall_s, "cpu_s": cpu_s, "jobs": jobs,
+                     "real_time_factor": data_s / wall_s if wall_s > 0 else float("nan"),
+                     "stage_s": stages, "skipped": skipped}
+    return out
 
 
 def offline_benchmark(

@@ -95,4 +95,8 @@ class EvalConfig(Config):
                                lo=-0.5, hi=0.5)
     oracle_noise_m: float = param(0.0, "oracle only: std of the white noise added to each pair's distance",
                                   unit="m", lo=0.0, hi=1.0)
+    oracle_variance: str = param(
+        "claimed", "oracle only: the variance it reports: claimed (max(oracle_noise_m, 1 mm)², blind to its bias) "
+        "or calibrated (oracle_noise_m² + (oracle_bias · distance)², as a variance model fitted to its residuals)",
+        choices=("claimed", "calibrated"))
     oracle_seed: int = param(0, "oracle only: noise seed (combined with the sequence name)", lo=0, hi=2**31 - 1)

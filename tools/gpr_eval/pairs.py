@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gpr_eval.errors import EvalError
 from gpr_eval.feed import GprObservations
 from gpr_odom.errors import OdomInputError
 from gpr_odom.velocity import WheelDirection, direction_from_displacement, velocity_from_distance
@@ -142,20 +143,29 @@ def online_directions(
 
 
 ORACLE_MIN_SIGMA_M = 1e-3
+ORACLE_VARIANCES = ("claimed", "calibrated")
 
 
-def oracle_pairs(table: PairTable, *, bias: float, noise_m: float, seed: int, name: str = "") -> PairTable:
+def oracle_pairs(table: PairTable, *, bias: float, noise_m: float, seed: int, name: str = "",
+                 variance: str = "claimed") -> PairTable:
     """The table with GPR-OdomNet's distances replaced by an oracle made from the labels (analysis only).
 
-    Distance ``|true_m| (1 + bias) + N(0, noise_m²)`` (unlabelled pairs: NaN, never fused), reported
-    variance ``max(noise_m, ORACLE_MIN_SIGMA_M)²``; the noise draw depends on ``seed`` and ``name``
-    (the sequence), so every mode and graph variant of one sequence sees the same oracle.
+    Distance ``|true_m| (1 + bias) + N(0, noise_m²)`` (unlabelled pairs: NaN, never fused). Reported variance
+    (``variance``): "claimed" ``max(noise_m, ORACLE_MIN_SIGMA_M)²``, a reader blind to its own bias; "calibrated"
+    ``noise_m² + (bias · |true_m|)²`` (at least ``ORACLE_MIN_SIGMA_M²``), what a variance model fitted to the
+    reader's residuals would say. The noise draw depends on ``seed`` and ``name`` (the sequence), so every mode
+    and graph variant of one sequence sees the same oracle.
     """
+    if variance not in ORACLE_VARIANCES:
+        raise EvalError(f"oracle variance must be one of {ORACLE_VARIANCES}, got {variance!r}")
     rng = np.random.default_rng([int(seed), zlib.crc32(name.encode())])
     noise = rng.normal(0.0, 1.0, len(table)) * noise_m
     dist = np.abs(table.true_m) * (1.0 + bias) + noise
     dist = np.where(table.valid & np.isfinite(table.true_m), dist, np.nan)
-    var = np.full(len(table), max(noise_m, ORACLE_MIN_SIGMA_M) ** 2)
+    if variance == "claimed":
+        var = np.full(len(table), max(noise_m, ORACLE_MIN_SIGMA_M) ** 2)
+    else:
+        var = np.maximum(noise_m**2 + (bias * np.nan_to_num(np.abs(table.true_m))) ** 2, ORACLE_MIN_SIGMA_M**2)
     return dataclasses.replace(table, dist_m=dist, variance_m2=var)
 
 

@@ -206,8 +206,10 @@ def prepare_sequence(
     paths: ModelPaths | None = None,
     *,
     variants: tuple[str, ...] = GATE_VARIANTS,
+    odometry: bool = True,
 ) -> PreparedSequence:
-    """Read a CMU-GPR folder, preprocess it, run GPR-OdomNet and the gates (those whose weights exist)."""
+    """Read a CMU-GPR folder, preprocess it, run GPR-OdomNet (unless ``odometry`` is false) and the gate
+    ``variants`` (those whose weights exist)."""
     cfg = config if config is not None else PipelineConfig()
     paths = paths if paths is not None else ModelPaths()
     stage: dict[str, float] = {}
@@ -232,7 +234,7 @@ def prepare_sequence(
     models: dict[str, str] = {}
     thresholds: dict[str, float] = {}
     dist, var = np.full(n, np.nan), np.full(n, np.nan)
-    if have_odom and n:
+    if odometry and have_odom and n:
         from gpr_odom.inference import OdomEstimator
 
         t0 = time.perf_counter()
@@ -349,7 +351,7 @@ def evaluate_prepared(
     table = prepared.pairs
     if ev.gpr_source == "oracle":  # analysis only: the fused distances (and the result's table) are the oracle's
         table = oracle_pairs(table, bias=ev.oracle_bias, noise_m=ev.oracle_noise_m, seed=ev.oracle_seed,
-                             name=prepared.name)
+                             name=prepared.name, variance=ev.oracle_variance)
     for mode in modes:
         why = mode_unavailable(prepared, mode, ev.gate_variant, gpr_source=ev.gpr_source)
         if why is not None:

@@ -187,6 +187,9 @@ class FusionEstimator:
                         doc="The underlying smoother (read it, do not update it), None while initialising.")
     window_stamps_ns = property(lambda self: [row[0] for row in self._window.rows] if self._window else [],
                                 doc="The stamps of the keyframes in the smoother's window, oldest first.")
+    imu_samples_to_keyframe = property(
+        lambda self: self._trigger.samples_to_keyframe if self._startup is None else None,
+        doc="IMU samples until the count makes the next keyframe (1: the next sample); None while initialising.")
     recorded_factors = property(lambda self: self._run.factors, doc="Every factor added (with `record_graph`).")
     recorded_values = property(lambda self: self._run.values, doc="Every initial value added (`record_graph`).")
     recorded_keyframes = property(lambda self: self._run.keyframes, doc="(index, t_ns) of every keyframe.")

@@ -38,6 +38,13 @@ class KeyframeTrigger:
         return self._count
 
     @property
+    def samples_to_keyframe(self) -> int | None:
+        """IMU samples still to come until the count makes a keyframe (1: the next one); None before the first."""
+        if self._last_keyframe_ns is None:
+            return None
+        return max(self.imu_samples - self._count, 0)
+
+    @property
     def deadline_ns(self) -> int | None:
         """Clock time at which the timer fires, None before the first keyframe."""
         if self._last_keyframe_ns is None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gpr_eval.errors import EvalError
 from gpr_eval.pairs import NEVER, PairTable, emission_stamps, observations, online_directions, oracle_pairs
 from gpr_preproc import PreprocConfig, StreamingPreprocessor, make_pairs
 
@@ -117,6 +118,21 @@ def test_the_oracle_is_the_scaled_label_magnitude_with_its_noise_and_reported_va
     other = oracle_pairs(tab, bias=0.0, noise_m=0.05, seed=0, name="b")
     np.testing.assert_array_equal(again.dist_m, noisy.dist_m)
     assert not np.allclose(other.dist_m[ok], noisy.dist_m[ok])
+
+
+def test_a_calibrated_oracle_reports_its_bias_and_noise_as_variance_and_the_claimed_one_only_its_noise():
+    tab = table(6)
+    tab.true_m[:] = [0.0, 0.1, -0.2, 0.4, np.nan, 0.2]
+    calibrated = oracle_pairs(tab, bias=0.05, noise_m=0.01, seed=0, name="a", variance="calibrated")
+    expected = 0.01**2 + (0.05 * np.array([0.0, 0.1, 0.2, 0.4, 0.0, 0.2])) ** 2
+    np.testing.assert_allclose(calibrated.variance_m2, expected)
+    claimed = oracle_pairs(tab, bias=0.05, noise_m=0.01, seed=0, name="a")
+    np.testing.assert_allclose(claimed.variance_m2, 0.01**2)
+    np.testing.assert_array_equal(claimed.dist_m, calibrated.dist_m)
+    exact = oracle_pairs(tab, bias=0.0, noise_m=0.0, seed=0, name="a", variance="calibrated")
+    np.testing.assert_allclose(exact.variance_m2, 1e-3**2)  # the floor
+    with pytest.raises(EvalError, match="oracle variance must be one of"):
+        oracle_pairs(tab, bias=0.0, noise_m=0.0, seed=0, name="a", variance="honest")
 
 
 def test_signed_displacement_falls_back_to_the_encoders_sign_where_the_node_had_none():

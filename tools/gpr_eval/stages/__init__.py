@@ -35,9 +35,9 @@ class StageOptions:
     ``repeats`` None: each stage's ``DEFAULT_REPEATS``. ``duration_s`` [s]: the generated sequence of preproc, batch,
     bag_convert and simulate; ``minutes`` [min]: fusion's run; ``pairs``: saliency's and odom's pairs per repeat;
     ``fusion_set``: ``FIELD=VALUE`` items over `FusionConfig` (values read as YAML); ``no_gpr``: fusion without GPR;
-    ``cpu``: fusion's core (None: the last allowed); ``odom_weights`` / ``saliency_weights_dir``: None = shipped;
-    ``storage``: bag_convert's; ``train_threads``: odom also times a training step per thread count;
-    ``whole_benchmark``: simulate also generates the whole public benchmark once.
+    ``paced``: fusion fed at its real rate; ``cpu``: fusion's core (None: the last allowed); ``odom_weights`` /
+    ``saliency_weights_dir``: None = shipped; ``storage``: bag_convert's; ``train_threads``: odom also times a
+    training step per thread count; ``whole_benchmark``: simulate also generates the whole public benchmark once.
     """
 
     repeats: int | None = None
@@ -46,6 +46,7 @@ class StageOptions:
     pairs: int = 200
     fusion_set: tuple[str, ...] = ()
     no_gpr: bool = False
+    paced: bool = False
     cpu: int | None = None
     odom_weights: Path | None = None
     saliency_weights_dir: Path | None = None

@@ -7,7 +7,9 @@ ROS-like clock ticking at 50 Hz; a 1 s IMU dropout every 10 minutes. It is fed i
 are the estimator's own record (`UpdateStats.update_time_ms`, wall, and `update_cpu_ms`, process CPU). Figures:
 p50 / p99 / max per update, the mean of the first and the last 10 % of updates (no growth), and accuracy
 figures for context. ``options.fusion_set`` changes `FusionConfig` fields (``FIELD=VALUE``, values read as YAML),
-``options.no_gpr`` runs IMU + wheel only. Target: p99 < 5 ms.
+``options.no_gpr`` runs IMU + wheel only. ``options.paced`` feeds the run at its real rate (each sample waits for
+its stamp on the wall clock), as the node receives it: the process then sleeps between samples, and an update
+costs what it costs in the node rather than in a loop that keeps the caches warm. Target: p99 < 5 ms.
 """
 
 from __future__ import annotations
@@ -116,8 +118,9 @@ def generate(minutes: float, seed: int) -> dict[str, np.ndarray]:
     }
 
 
-def run_once(data: dict[str, np.ndarray], config: Any) -> dict[str, Any]:  # noqa: ANN401 - a FusionConfig
-    """Feed the run in stamp order: each update's wall and CPU time [ms] (lists) and accuracy figures."""
+def run_once(data: dict[str, np.ndarray], config: Any, *, paced: bool = False) -> dict[str, Any]:  # noqa: ANN401
+    """Feed the run (a `FusionConfig`) in stamp order, ``paced`` at its real rate or as fast as it goes: each
+    update's wall and CPU time [ms] (lists) and accuracy figures."""
     from gpr_fusion import FusionEstimator
 
     est = FusionEstimator(config)
@@ -131,8 +134,11 @@ def run_once(data: dict[str, np.ndarray], config: Any) -> dict[str, Any]:  # noq
     errors_m: list[float] = []
     origin = None
     t_wall = time.perf_counter()
+    t0_ns = int(t_ns[0])
     for i in range(len(t_ns)):
         t = int(t_ns[i])
+        if paced and (wait_s := t_wall + (t - t0_ns) * 1e-9 - time.perf_counter()) > 0:
+            time.sleep(wait_s)
         while next_gpr < len(gpr) and gpr[next_gpr][1] + GPR_DELAY_NS <= t:
             t_start, t_end, v = gpr[next_gpr]
             est.add_gpr(t_start, t_end, v, 0.03**2)
@@ -207,7 +213,7 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
     load_before = list(os.getloadavg()) if hasattr(os, "getloadavg") else []
     data = generate(options.minutes, seed)
     with one_core(options.cpu) as core:
-        runs = [run_once(data, config) for _ in range(repeats)]
+        runs = [run_once(data, config, paced=options.paced) for _ in range(repeats)]
     n = min(len(r["wall_ms"]) for r in runs)
     updates = from_samples("update", [r["wall_ms"][:n] for r in runs], [r["cpu_ms"][:n] for r in runs],
                            per="update")
@@ -215,7 +221,8 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
     first_cpu, last_cpu = tenth_means_ms(updates.cpu_ms)
     settings = "".join(f", {a}" for a in options.fusion_set)
     say(format_table([updates], title=f"fusion: {options.minutes:g} min run (seed {seed}), {n} updates, core {core}, "
-                                      f"use_gpr={config.use_gpr}{settings}, {repeats} repeat(s)"))
+                                      f"use_gpr={config.use_gpr}{settings}, {repeats} repeat(s)"
+                                      + (", paced at the real rate" if options.paced else "")))
     r = runs[0]
     say(f"  first / last 10 % of updates: wall {first_wall:.3f} / {last_wall:.3f} ms, cpu {first_cpu:.3f} / "
         f"{last_cpu:.3f} ms")
@@ -233,7 +240,8 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
             f"target < {v['target']:.1f}, {'met' if v['met'] else 'NOT met'}")
     return {
         "minutes": options.minutes, "seed": seed, "core": core, "use_gpr": config.use_gpr,
-        "set": list(options.fusion_set), "repeats": repeats, "updates": n, "update": updates.summary(),
+        "set": list(options.fusion_set), "paced": options.paced, "repeats": repeats, "updates": n,
+        "update": updates.summary(),
         "first10_mean_ms": {"wall": first_wall, "cpu": first_cpu},
         "last10_mean_ms": {"wall": last_wall, "cpu": last_cpu},
         "p99_first_last_5min_cpu_ms": list(flat) if flat is not None else None,

@@ -3,12 +3,14 @@
     gpr-loc bench [SEQUENCE_DIR ...] [--jobs 2] [--rates 1 5] [--no-online] [--out results/bench] [--readme README.md]
     gpr-loc bench --stage fusion [--minutes 3] [--set FIELD=VALUE ...]      # one or more component timings
 
-Offline: the real-time factor of the pipeline per stage and in total (``--jobs`` worker
-processes) over the given folders, by default the first test sequence of every site. Online: a
+Offline: the real-time factor of the pipeline of each mode (IMU+WE, continuous, intermittent: what the graph
+runs in that mode, with the final batch solve) per stage and in total (``--jobs`` worker processes) over the
+given folders, by default the test split; ``--full-evaluation`` also times the whole evaluation as `gpr-loc
+evaluate` runs it (every mode, the ceilings, the model-based reader, the ablation gates). Online: a
 short generated sequence (``--site``, ``--seed``, ``--duration``) replayed through the launched
 graph in intermittent mode at each of ``--rates``: /odometry latency p50/p99 from the arrival of
-the triggering IMU message, dropped messages per topic, CPU per node. Targets (issue 9):
-offline >= 20x real time on 2 cores; online keeps up at 5x with no IMU or GPR message dropped
+the triggering IMU message, dropped messages per topic, CPU per node. Targets: every mode's
+offline pipeline >= 50x real time on 2 workers; online keeps up at 5x with no IMU or GPR message dropped
 and p99 latency < 20 ms. ``--stage NAME ...`` runs the component timings of `gpr_eval.stages`
 instead (one thread, each on its own generated input, through `gpr_eval.timing`).
 
@@ -28,7 +30,7 @@ import textwrap
 from pathlib import Path
 
 DEFAULT_OUT = Path("results/bench")
-TARGET_OFFLINE_RTF = 20.0
+TARGET_OFFLINE_RTF = 50.0
 TARGET_P99_MS = 20.0
 STAGE_NAMES = ("preproc", "saliency", "odom", "fusion", "batch", "bag_convert", "simulate")
 """The keys of `gpr_eval.stages.STAGES` (a test keeps them equal), here so that --help does not load numpy."""
@@ -64,7 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(a run replaces the parts it measured and keeps the others)."
     )
     parser.add_argument("sequences", nargs="*", type=Path, metavar="SEQUENCE_DIR",
-                        help="folders for the offline figures (default: the first test sequence of every site)")
+                        help="folders for the offline figures (default: the test split)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), metavar="DIR",
                         help="where the benchmark's sequences are, generated when missing (default data/benchmark)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
@@ -72,6 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=_positive_int, default=min(2, os.cpu_count() or 1),
                         help="offline worker processes (default 2)")
     parser.add_argument("--no-offline", action="store_true", help="skip the offline figures")
+    parser.add_argument("--full-evaluation", action="store_true",
+                        help="offline: also time the whole evaluation (every mode, the ceilings, the model-based "
+                        "reader, the ablation gates), as gpr-loc evaluate runs it")
     parser.add_argument("--no-online", action="store_true", help="skip the online graph")
     parser.add_argument("--rates", type=_positive_float, nargs="+", default=[1.0, 5.0],
                         help="replay rates, x real time (default 1 5; repeat one for its spread: 1 5 5 5)")
@@ -110,6 +115,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="fusion: FusionConfig fields, values read as YAML (true, 0.001, CHOLESKY); repeatable "
                    "(default: none, the shipped config)")
     g.add_argument("--no-gpr", action="store_true", help="fusion: IMU + wheel only (use_gpr: false)")
+    g.add_argument("--paced", action="store_true",
+                   help="fusion: feed the run at its real rate (the process sleeps between samples, as the node "
+                   "does), not as fast as it goes; a run then takes --minutes of wall time")
     g.add_argument("--cpu", type=int, default=None, metavar="N",
                    help="fusion: the core to pin to (default: the last one this process may use)")
     g.add_argument("--pairs", type=_positive_int, default=200, metavar="N",
@@ -131,29 +139,41 @@ def _paths(args: argparse.Namespace):  # noqa: ANN202 - gpr_eval.pipeline.ModelP
 def _default_folders(args: argparse.Namespace) -> list[Path]:
     from gpr_sim.benchmark import ensure_folders, load_benchmark
 
-    firsts: dict = {}
-    for entry in load_benchmark().select(split="test"):
-        firsts.setdefault(entry.site, entry)
-    return ensure_folders(list(firsts.values()), args.data_dir)
+    return ensure_folders(list(load_benchmark().select(split="test")), args.data_dir)
 
 
 def _offline(args: argparse.Namespace) -> dict:
-    from gpr_eval.bench import offline_benchmark
+    from gpr_eval.bench import mode_benchmark, offline_benchmark
     from gpr_eval.pipeline import PipelineConfig
     from gpr_training.odom.dataset import find_sequence_folders
 
     folders = find_sequence_folders(args.sequences) if args.sequences else _default_folders(args)
-    res = offline_benchmark(folders, PipelineConfig(), _paths(args), jobs=args.jobs, progress=not args.no_progress)
-    print(f"offline pipeline: {res['data_s']:.0f} s of data ({len(folders)} sequences) in {res['wall_s']:.1f} s with "
-          f"{res['jobs']} worker(s): {res['real_time_factor']:.1f}x real time (target >= {TARGET_OFFLINE_RTF:g}x)")
-    if res["real_time_factor_per_core"]:
-        print(f"  CPU in the workers: {res['cpu_s']:.1f} s, {res['real_time_factor_per_core']:.1f}x real time per core")
-    if res["skipped_modes"]:
-        print(f"  (modes skipped for missing weights: {', '.join(res['skipped_modes'])})")
-    print(f"  {'stage':<20} {'seconds':>8} {'x real time':>12}")
-    for stage, s in res["stage_s"].items():
-        print(f"  {stage:<20} {s:>8.2f} {res['stage_real_time_factor'][stage]:>12.1f}")
-    print(f"  {'all, one process':<20} {res['sequential_s']:>8.2f} {res['data_s'] / res['sequential_s']:>12.1f}")
+    progress = not args.no_progress
+    modes = mode_benchmark(folders, PipelineConfig(), _paths(args), jobs=args.jobs, progress=progress)
+    data_s = next(iter(modes.values()))["data_s"]
+    print(f"offline pipeline per mode: {data_s:.0f} s of data ({len(folders)} sequences), {args.jobs} worker(s), "
+          f"target >= {TARGET_OFFLINE_RTF:g}x real time")
+    print(f"  {'mode':<14} {'wall s':>8} {'x real time':>12}   largest stages [s, summed over the workers]")
+    for mode, m in modes.items():
+        top = sorted(m["stage_s"].items(), key=lambda kv: -kv[1])[:3]
+        note = f"  (skipped: {', '.join(m['skipped'])})" if m["skipped"] else ""
+        print(f"  {mode:<14} {m['wall_s']:>8.1f} {m['real_time_factor']:>12.1f}   "
+              + ", ".join(f"{k} {v:.1f}" for k, v in top) + note)
+    res: dict = {"sequences": [Path(f).name for f in folders], "data_s": data_s, "jobs": args.jobs, "modes": modes}
+    if args.full_evaluation:
+        full = offline_benchmark(folders, PipelineConfig(), _paths(args), jobs=args.jobs, progress=progress)
+        print(f"whole evaluation: {full['data_s']:.0f} s of data in {full['wall_s']:.1f} s with {full['jobs']} "
+              f"worker(s): {full['real_time_factor']:.1f}x real time")
+        if full["real_time_factor_per_core"]:
+            print(f"  CPU in the workers: {full['cpu_s']:.1f} s, {full['real_time_factor_per_core']:.1f}x real time "
+                  "per core")
+        if full["skipped_modes"]:
+            print(f"  (modes skipped for missing weights: {', '.join(full['skipped_modes'])})")
+        print(f"  {'stage':<28} {'seconds':>8} {'x real time':>12}")
+        for stage, sec in full["stage_s"].items():
+            print(f"  {stage:<28} {sec:>8.2f} {full['stage_real_time_factor'][stage]:>12.1f}")
+        print(f"  {'all, one process':<28} {full['sequential_s']:>8.2f} {full['data_s'] / full['sequential_s']:>12.1f}")
+        res["full_evaluation"] = full
     return res
 
 
@@ -196,8 +216,8 @@ def _stages(args: argparse.Namespace, doc: dict, path: Path) -> None:
 
     options = StageOptions(
         repeats=args.repeats, duration_s=args.stage_duration, minutes=args.minutes, pairs=args.pairs,
-        fusion_set=tuple(args.fusion_set), no_gpr=args.no_gpr, cpu=args.cpu, odom_weights=args.odom_weights,
-        saliency_weights_dir=args.saliency_weights_dir, storage=args.storage,
+        fusion_set=tuple(args.fusion_set), no_gpr=args.no_gpr, paced=args.paced, cpu=args.cpu,
+        odom_weights=args.odom_weights, saliency_weights_dir=args.saliency_weights_dir, storage=args.storage,
         train_threads=tuple(args.train_threads), whole_benchmark=args.whole_benchmark)
     if "fusion" in args.stage:  # a bad --set fails before any stage runs, not after the others
         from gpr_eval.stages.fusion import fusion_config
@@ -283,11 +303,15 @@ def render_speed_table(doc: dict, *, source: str = "bench.json") -> str:
         out.append(f"| {rate:g}x | {_latency_cell(runs, 'latency_p50_ms')} | {_latency_cell(runs, 'latency_p99_ms')} | "
                    f"{_dropped_cell(runs)} | {_cpu_cell(runs)} |")
     off = doc.get("offline")
-    if off:
+    if off and off.get("modes"):
         target_rtf = doc.get("targets", {}).get("offline_real_time_factor", TARGET_OFFLINE_RTF)
-        line = (f"Offline pipeline: {off['data_s']:.0f} s of data ({len(off['sequences'])} sequences) in "
-                f"{off['wall_s']:.1f} s with {off['jobs']} worker(s), {off['real_time_factor']:.1f}x real time "
-                f"(target >= {target_rtf:g}x).")
+        per_mode = ", ".join(f"{mode} {m['real_time_factor']:.0f}x" for mode, m in off["modes"].items())
+        line = (f"Offline pipeline per mode, {off['data_s']:.0f} s of data ({len(off['sequences'])} sequences) on "
+                f"{off['jobs']} worker(s): {per_mode} real time (target >= {target_rtf:g}x).")
+        full = off.get("full_evaluation")
+        if full:
+            line += (f" The whole evaluation (every mode, the ceilings, the model-based reader, the ablation gates): "
+                     f"{full['wall_s']:.1f} s, {full['real_time_factor']:.1f}x.")
         out += ["", textwrap.fill(line, WRAP)]
     return "\n".join([*out, "", SPEED_END])
 

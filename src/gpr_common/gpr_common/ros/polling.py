@@ -2,7 +2,9 @@
 
 Each executor wake-up costs rclpy a fraction of a millisecond (docs/DESIGN.md, section 4.9). A subscription the
 executor waits on wakes the node once per message (1000 IMU messages a second at 5x replay); a polled one is read by
-a timer or at the moment its data is needed, every waiting message at once.
+a timer or at the moment its data is needed, every waiting message at once. A group can be *armed* for a while:
+then the executor waits on its subscriptions as on any other, and the next message wakes the node at once (the
+fusion node arms its IMU subscription just before the sample that completes a keyframe).
 """
 
 from __future__ import annotations
@@ -14,13 +16,19 @@ MAX_TAKE = 1000
 
 
 class PolledGroup(CallbackGroup):
-    """A callback group the executor never waits on or runs: the node takes its messages itself."""
+    """A callback group the executor neither waits on nor runs while `armed` is false (the default): the node
+    takes its messages itself. While armed it is an ordinary group: the executor, which reads `can_execute` each
+    time it builds its wait set, wakes on a message and runs the subscription's callback."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.armed = False
 
     def can_execute(self, entity: object) -> bool:
-        return False
+        return self.armed
 
     def beginning_execution(self, entity: object) -> bool:
-        return False
+        return self.armed
 
     def ending_execution(self, entity: object) -> None:
         pass

@@ -18,6 +18,11 @@ the clock, so a timer keyframe is made only when no IMU message is waiting: othe
 the /clock subscription (depth 1, always the newest time) ran ahead of the queued IMU, the timer made
 keyframes at /clock and the queued samples became `imu_late`.
 
+The poll alone would make every keyframe wait up to `INPUT_POLL_S` for its last IMU sample. So once the keyframe is
+at most as many samples away as the last poll took (one at 1x, about five at 5x), the IMU subscription's group is
+armed (`PolledGroup.armed`): the executor wakes on each of those samples and the one that completes the keyframe is
+handled on arrival. The group is disarmed after the keyframe, so the node is woken per message only for those few.
+
 Both sensor subscriptions are raw: the node reads the few fields it uses (stamp, specific force,
 rate; stamp, forward speed, its variance) straight from the CDR bytes (`gpr_common.ros.cdr`).
 """
@@ -84,12 +89,13 @@ class FusionNode(GprNode[FusionConfig]):
         self.imu_rate_pub = (self.create_publisher(Odometry, IMU_RATE_TOPIC, RELIABLE_QOS)
                              if self.config.publish_imu_rate else None)
         self.tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE_QOS) if self.config.publish_tf else None
-        polled = PolledGroup()
+        self.imu_group = PolledGroup()  # armed while the keyframe is near (see the module docstring)
+        self.imu_per_poll = 1
         self.imu_sub = self.create_subscription(Imu, IMU_TOPIC, self.on_imu, INPUT_QOS, raw=True,
-                                                callback_group=polled)
+                                                callback_group=self.imu_group)
         self.wheel_sub = self.create_subscription(Odometry, WHEEL_TOPIC, self.on_wheel, INPUT_QOS, raw=True,
-                                                  callback_group=polled)
-        self.create_timer(INPUT_POLL_S, self.take_sensors, clock=Clock(clock_type=ClockType.STEADY_TIME))
+                                                  callback_group=PolledGroup())
+        self.create_timer(INPUT_POLL_S, self.poll_sensors, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.subscribe(TwistWithCovarianceStamped, GPR_TOPIC, self.on_gpr, LINK_QOS)
         self.watch(IMU_TOPIC, "imu_expected_rate_hz", 200.0)
         self.watch(WHEEL_TOPIC, "wheel_expected_rate_hz", 50.0)
@@ -101,15 +107,20 @@ class FusionNode(GprNode[FusionConfig]):
     # ------------------------------------------------------------------ inputs
 
     def on_imu(self, data: bytes) -> None:
-        """(Not called by the executor: the subscription is polled.) One message, as if taken."""
+        """One message the executor took while the IMU group is armed (otherwise the subscription is polled)."""
         self.take_sensors(imu=[data])
+
+    def poll_sensors(self) -> None:
+        """The steady poll: every waiting message; how many IMU samples it found sets the arming distance."""
+        self.imu_per_poll = max(1, self.take_sensors())
 
     def on_wheel(self, data: bytes) -> None:
         """(Not called by the executor: the subscription is polled.) One message, as if taken."""
         self.take_sensors(wheel=[data])
 
-    def take_sensors(self, *, imu: list[bytes] | None = None, wheel: list[bytes] | None = None) -> None:
-        """Feed `imu`, `wheel` (CDR) and every message waiting on their subscriptions to the estimator, by stamp."""
+    def take_sensors(self, *, imu: list[bytes] | None = None, wheel: list[bytes] | None = None) -> int:
+        """Feed `imu`, `wheel` (CDR) and every message waiting on their subscriptions to the estimator, by stamp;
+        arm the IMU group when the keyframe is near. Returns the number of IMU messages fed."""
         imu, wheel = imu or [], wheel or []
         take_waiting(self.imu_sub, imu)
         take_waiting(self.wheel_sub, wheel)
@@ -127,6 +138,9 @@ class FusionNode(GprNode[FusionConfig]):
                         self.imu_rate_pub.publish(self.odometry(estimate))
             else:
                 self._call(WHEEL_TOPIC, self.core.add_wheel, t_ns, *fields)
+        left = self.core.imu_samples_to_keyframe
+        self.imu_group.armed = left is not None and left <= self.imu_per_poll
+        return len(imu)
 
     def _check_imu_frames(self, messages: list[bytes]) -> None:
         """Count the IMU messages whose frame_id is not `imu_frame` (they are still used: the mounting parameters

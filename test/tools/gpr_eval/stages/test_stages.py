@@ -72,6 +72,17 @@ def test_fusion_times_every_update_with_the_given_fields_set():
     _check_targets(figures)
 
 
+def test_a_paced_fusion_run_takes_its_data_time_on_the_wall_clock_and_gives_the_same_estimates():
+    from gpr_eval.stages.fusion import fusion_config, generate, run_once
+
+    data = generate(0.05, 0)  # 3 s
+    config = fusion_config([], use_gpr=True)
+    fast, paced = run_once(data, config), run_once(data, config, paced=True)
+    assert paced["run_wall_s"] >= 3.0 - 0.01 > fast["run_wall_s"]
+    assert len(paced["wall_ms"]) == len(fast["wall_ms"]) > 10
+    assert paced["final_error_m"] == fast["final_error_m"]
+
+
 def test_fusion_reads_field_values_as_yaml_and_names_set_in_its_errors():
     from gpr_common.errors import ConfigError
     from gpr_eval.stages.fusion import fusion_config

@@ -47,14 +47,19 @@ def test_the_speed_table_adds_the_offline_line_and_says_n_a_for_what_a_run_lacks
     run = _run(2.0, 1.0, 2.0)
     run.update(latency_p50_ms=None, latency_p99_ms=None, delivery={}, cpu_percent={"gpr_fusion": 10.0})
     del run["site"]
-    doc = {"online": [run], "offline": {"data_s": 540.0, "sequences": ["a", "b", "c"], "wall_s": 27.0, "jobs": 2,
-                                        "real_time_factor": 20.0}}
+    modes = {m: {"real_time_factor": rtf, "wall_s": 540.0 / rtf} for m, rtf in
+             (("imu_we", 120.0), ("continuous", 90.0), ("intermittent", 80.0))}
+    doc = {"online": [run], "offline": {"data_s": 540.0, "sequences": ["a", "b", "c"], "jobs": 2, "modes": modes}}
     text = bench.render_speed_table(doc)
     lines = text.splitlines()
     assert lines[2].startswith("Replay of 60 s through the graph in intermittent mode")
     assert "| 2x | n/a | n/a | n/a | 10 / - / - / - % of a core |" in lines
-    assert ("Offline pipeline: 540 s of data (3 sequences) in 27.0 s with 2 worker(s), 20.0x real time "
-            "(target >= 20x).") in " ".join(text.split())
+    assert ("Offline pipeline per mode, 540 s of data (3 sequences) on 2 worker(s): imu_we 120x, continuous 90x, "
+            "intermittent 80x real time (target >= 50x).") in " ".join(text.split())
+    assert "whole evaluation" not in text
+    doc["offline"]["full_evaluation"] = {"wall_s": 36.0, "real_time_factor": 15.0}
+    assert "The whole evaluation (every mode, the ceilings, the model-based reader, the ablation gates): 36.0 s, " \
+        "15.0x." in " ".join(bench.render_speed_table(doc).split())
 
 
 def test_no_online_figures_is_an_error_naming_the_file():
