@@ -47,5 +47,6 @@ def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads(ora
 def test_its_help_names_the_oracle_grid_and_the_graph_variants(run_analysis):
     result = run_analysis("gpr_oracle", "--help")
     assert result.returncode == 0, result.stderr
-    for option in ("--biases", "--noises", "--graph NAME:FIELD=VALUE,...", "--split {val,test}", "--data-dir"):
+    for option in ("--biases", "--noises", "--graph NAME:FIELD=VALUE,...", "--split {val,test}", "--data-dir",
+                   "--oracle-variance {claimed,calibrated}"):
         assert option in result.stdout

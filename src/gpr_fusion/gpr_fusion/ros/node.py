@@ -19,9 +19,11 @@ the /clock subscription (depth 1, always the newest time) ran ahead of the queue
 keyframes at /clock and the queued samples became `imu_late`.
 
 The poll alone would make every keyframe wait up to `INPUT_POLL_S` for its last IMU sample. So once the keyframe is
-at most as many samples away as the last poll took (one at 1x, about five at 5x), the IMU subscription's group is
-armed (`PolledGroup.armed`): the executor wakes on each of those samples and the one that completes the keyframe is
-handled on arrival. The group is disarmed after the keyframe, so the node is woken per message only for those few.
+at most as many samples away as the last poll took (one at 1x), and at most `ARM_MAX_SAMPLES`, the IMU
+subscription's group is armed (`PolledGroup.armed`): the executor wakes on each of those samples and the one that
+completes the keyframe is handled on arrival. The group is disarmed after the keyframe, so the node is woken per
+message for at most that many samples a keyframe: armed for the last ten of twenty at 10x replay, the wake-ups made
+the node fall behind (docs/DESIGN.md, section 4.9).
 
 Both sensor subscriptions are raw: the node reads the few fields it uses (stamp, specific force,
 rate; stamp, forward speed, its variance) straight from the CDR bytes (`gpr_common.ros.cdr`).
@@ -59,7 +61,8 @@ GPR_TOPIC = "/gpr/velocity"
 ODOM_TOPIC = "/odometry"
 IMU_RATE_TOPIC = "/odometry/imu_rate"
 TIMER_CHECK_S = 0.05  # how often the keyframe timer is looked at (ROS time)
-INPUT_POLL_S = 0.005  # wall time between two looks at the sensor subscriptions (at most this much latency)
+INPUT_POLL_S = 0.005  # wall time between two looks at the sensor subscriptions
+ARM_MAX_SAMPLES = 2  # the IMU group is armed for at most this many samples before a keyframe
 _WHEEL, _IMU = 0, 1  # at equal stamps a wheel sample goes first (it belongs to the keyframe the IMU sample makes)
 
 
@@ -139,7 +142,7 @@ class FusionNode(GprNode[FusionConfig]):
             else:
                 self._call(WHEEL_TOPIC, self.core.add_wheel, t_ns, *fields)
         left = self.core.imu_samples_to_keyframe
-        self.imu_group.armed = left is not None and left <= self.imu_per_poll
+        self.imu_group.armed = left is not None and left <= min(self.imu_per_poll, ARM_MAX_SAMPLES)
         return len(imu)
 
     def _check_imu_frames(self, messages: list[bytes]) -> None:
