@@ -11,7 +11,7 @@ short generated sequence (``--site``, ``--seed``, ``--duration``) replayed throu
 graph in intermittent mode at each of ``--rates``: /odometry latency p50/p99 from the arrival of
 the triggering IMU message, dropped messages per topic, CPU per node. Targets: every mode's
 offline pipeline >= 50x real time on 2 workers; online keeps up at 5x with no IMU or GPR message dropped
-and p99 latency < 20 ms. ``--stage NAME ...`` runs the component timings of `gpr_eval.stages`
+and p99 latency <= 5 ms at 1x, < 20 ms faster. ``--stage NAME ...`` runs the component timings of `gpr_eval.stages`
 instead (one thread, each on its own generated input, through `gpr_eval.timing`).
 
 OUT/bench.json keeps the latest figures of each part ("offline", "online", "stages" by name): a run
@@ -32,6 +32,8 @@ from pathlib import Path
 DEFAULT_OUT = Path("results/bench")
 TARGET_OFFLINE_RTF = 50.0
 TARGET_P99_MS = 20.0
+TARGET_P99_1X_MS = 5.0
+"""/odometry latency p99 targets: at 1x replay (real time) and faster."""
 STAGE_NAMES = ("preproc", "saliency", "odom", "fusion", "batch", "bag_convert", "simulate")
 """The keys of `gpr_eval.stages.STAGES` (a test keeps them equal), here so that --help does not load numpy."""
 ONE_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -200,14 +202,25 @@ def _online(args: argparse.Namespace) -> list[dict]:
         res.update(mode=mode, site=args.site, seed=args.seed)
         p50, p99 = res["latency_p50_ms"], res["latency_p99_ms"]
         lat = "n/a" if p50 is None else f"p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {res['latency_max_ms']:.1f} ms"
+        target = p99_target_ms(rate)
+        verdict = "" if p99 is None else (", met" if p99 <= target else ", NOT met")
         print(f"  /odometry latency from the IMU message's arrival: {lat} ({res['latency_matched']} matched; "
-              f"target p99 < {TARGET_P99_MS:g} ms)")
+              f"target p99 <= {target:g} ms at {rate:g}x{verdict})")
         for link, d in res["delivery"].items():
             print(f"  {link:<34} sent {d['sent']:>7} received {d['received']:>7} dropped {d['dropped']:>5}")
         for node, pct in sorted(res["cpu_percent"].items()):
             print(f"  CPU {node:<14} {pct:6.1f} % of a core")
         out.append(res)
     return out
+
+
+def p99_target_ms(rate: float, targets: dict | None = None) -> float:
+    """The /odometry latency p99 target [ms] at replay ``rate``: `TARGET_P99_1X_MS` up to 1x, else `TARGET_P99_MS`
+    (``targets``: a bench.json's, when it names them)."""
+    targets = targets or {}
+    if rate <= 1.0:
+        return float(targets.get("online_p99_1x_ms", TARGET_P99_1X_MS))
+    return float(targets.get("online_p99_ms", TARGET_P99_MS))
 
 
 def _stages(args: argparse.Namespace, doc: dict, path: Path) -> None:
@@ -290,10 +303,12 @@ def render_speed_table(doc: dict, *, source: str = "bench.json") -> str:
         by_rate.setdefault(float(run["rate"]), []).append(run)
     first = online[0]
     where = f" of {first['site']} (seed {first['seed']})" if "site" in first else ""
-    target = doc.get("targets", {}).get("online_p99_ms", TARGET_P99_MS)
+    targets = doc.get("targets", {})
     out = [SPEED_BEGIN, "",
            textwrap.fill(f"Replay of {first['bag_duration_s']:g} s{where} through the graph in {first['mode']} mode at "
-                         f"each rate; medians where a rate ran more than once; target p99 < {target:g} ms.", WRAP),
+                         f"each rate; medians where a rate ran more than once; target p99 <= "
+                         f"{p99_target_ms(1.0, targets):g} ms at 1x, < {p99_target_ms(2.0, targets):g} ms faster.",
+                         WRAP),
            "",
            f"| replay | latency p50 | latency p99 | dropped (every link) | CPU {' / '.join(n[4:] for n in CPU_NODES)} "
            "|",
@@ -346,7 +361,8 @@ def main(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "bench.json"
     doc = _load(path)
-    doc["targets"] = {"offline_real_time_factor": TARGET_OFFLINE_RTF, "online_p99_ms": TARGET_P99_MS}
+    doc["targets"] = {"offline_real_time_factor": TARGET_OFFLINE_RTF, "online_p99_ms": TARGET_P99_MS,
+                      "online_p99_1x_ms": TARGET_P99_1X_MS}
     if args.stage:
         _stages(args, doc, path)
     else:

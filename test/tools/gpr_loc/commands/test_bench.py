@@ -32,7 +32,7 @@ def test_the_speed_table_has_a_row_per_rate_with_medians_and_the_spread_of_repea
         bench.SPEED_BEGIN,
         "",
         "Replay of 60 s of nsh_h (seed 901) through the graph in intermittent mode at each rate; medians where a rate",
-        "ran more than once; target p99 < 20 ms.",
+        "ran more than once; target p99 <= 5 ms at 1x, < 20 ms faster.",
         "",
         "| replay | latency p50 | latency p99 | dropped (every link) | CPU fusion / odom / preproc / saliency |",
         "|---|---:|---:|---:|---|",
@@ -150,3 +150,10 @@ def test_the_help_documents_each_stage_option_with_its_unit_and_default(capsys):
                    "(default 30)", "--set FIELD=VALUE", "--stage-duration S length [s]", "--repeats N",
                    "--pairs N saliency, odom: B-scan pairs timed per repeat (default 200)", "--readme FILE"):
         assert phrase in text
+
+
+def test_the_latency_target_is_5_ms_up_to_real_time_and_20_ms_faster_unless_the_file_names_others():
+    assert bench.p99_target_ms(1.0) == 5.0 and bench.p99_target_ms(0.5) == 5.0
+    assert bench.p99_target_ms(5.0) == bench.p99_target_ms(10.0) == 20.0
+    assert bench.p99_target_ms(1.0, {"online_p99_1x_ms": 7.0}) == 7.0
+    assert bench.p99_target_ms(5.0, {"online_p99_ms": 30.0}) == 30.0
