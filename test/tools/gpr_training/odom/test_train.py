@@ -113,7 +113,8 @@ def test_a_short_run_logs_every_epoch_keeps_the_best_and_fits_the_variance_per_s
 
 
 @pytest.mark.slow
-def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log(make_run, tmp_path):
+def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log_with_the_model_fields_it_was_given(
+        make_run, tmp_path):
     from bag_convert.csv_io import write_sequence
     from gpr_odom.inference import OdomEstimator
 
@@ -123,7 +124,8 @@ def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log(make_ru
     out = tmp_path / "w" / "odom.pt"
     result = subprocess.run(
         [sys.executable, "-m", "gpr_loc.cli", "train", "odom", "--data", str(tmp_path / "data"),
-         "--out", str(out), "--epochs", "1", "--pairs-per-epoch", "64", "--no-progress"], capture_output=True,
+         "--out", str(out), "--epochs", "1", "--pairs-per-epoch", "64", "--no-progress", "--model-set", "depth_pool=2",
+         "channels=[8, 8, 16, 16]"], capture_output=True,
         text=True, timeout=300,
     )
     assert result.returncode == 0, result.stderr
@@ -132,8 +134,17 @@ def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log(make_ru
     assert manifest["data"]["source"] == "folders" and len(manifest["data"]["sequences"]) == 2
     assert manifest["train_config"]["epochs"] == 1 and manifest["metrics"]["epochs_run"] == 1
     assert len(out.with_suffix(".log.jsonl").read_text().splitlines()) == 1
+    assert manifest["model_config"]["depth_pool"] == 2 and manifest["model_config"]["channels"] == [8, 8, 16, 16]
     est = OdomEstimator.from_file(out, site="nsh_b")
+    assert est.model.cfg.depth_pool == 2
     assert np.isfinite(est.estimate(np.ones((201, 64)), np.ones((201, 64))).dist_m)
+
+
+def test_a_bad_model_field_is_one_line_naming_model_set_and_exit_2(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "gpr_loc.cli", "train", "odom", "--model-set", "no_such=1",
+                             "--out", str(tmp_path / "x.pt")], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "--model-set: unknown parameter(s) no_such" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
 def test_gpr_loc_train_with_an_unknown_site_is_one_line_and_exit_2(tmp_path):
