@@ -106,12 +106,14 @@ def _run(prepared: list, config, mode: str) -> dict:  # noqa: ANN001 - PipelineC
 
 
 def main(argv: list[str] | None = None) -> None:
+    from gpr_eval.config import ORACLE_VARIANCES
+
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--biases", nargs="+", type=float, default=[0.0, 0.01, 0.03, 0.05])
     parser.add_argument("--noises", nargs="+", type=float, default=[0.0, 0.05, 0.1], metavar="M")
     parser.add_argument("--graph", action="append", default=None, metavar="NAME:FIELD=VALUE,...",
                         help="a fusion graph variant (repeatable; default: the current defaults, 'default:')")
-    parser.add_argument("--oracle-variance", nargs="+", choices=("claimed", "calibrated"), default=["claimed"],
+    parser.add_argument("--oracle-variance", nargs="+", choices=ORACLE_VARIANCES, default=["claimed"],
                         help="what variance the oracles report (EvalConfig.oracle_variance); each one is a grid "
                         "(default claimed)")
     parser.add_argument("--no-network", action="store_true", help="skip the network rows")

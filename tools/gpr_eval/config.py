@@ -31,6 +31,7 @@ generated sequences only: it needs the truth sidecar)."""
 GPR_FUSED_MODES = ("continuous", "intermittent", "oracle_gpr")
 GATE_VARIANTS = ("hvs", "hv", "hs", "vs")
 GPR_SOURCES = ("network", "oracle")
+ORACLE_VARIANCES = ("claimed", "calibrated")
 
 
 @dataclass(frozen=True)
@@ -98,5 +99,5 @@ class EvalConfig(Config):
     oracle_variance: str = param(
         "claimed", "oracle only: the variance it reports: claimed (max(oracle_noise_m, 1 mm)², blind to its bias) "
         "or calibrated (oracle_noise_m² + (oracle_bias · distance)², as a variance model fitted to its residuals)",
-        choices=("claimed", "calibrated"))
+        choices=ORACLE_VARIANCES)
     oracle_seed: int = param(0, "oracle only: noise seed (combined with the sequence name)", lo=0, hi=2**31 - 1)

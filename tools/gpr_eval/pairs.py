@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gpr_eval.config import ORACLE_VARIANCES
 from gpr_eval.errors import EvalError
 from gpr_eval.feed import GprObservations
 from gpr_odom.errors import OdomInputError
@@ -143,7 +144,6 @@ def online_directions(
 
 
 ORACLE_MIN_SIGMA_M = 1e-3
-ORACLE_VARIANCES = ("claimed", "calibrated")
 
 
 def oracle_pairs(table: PairTable, *, bias: float, noise_m: float, seed: int, name: str = "",

@@ -14,7 +14,7 @@ parameter is documented in exactly one place.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
@@ -134,6 +134,24 @@ class Config:
             return cls(**kwargs)
         except ConfigError as exc:
             raise ConfigError(f"{where}{exc}") from None
+
+    @classmethod
+    def from_items(cls: type[C], items: Sequence[str], *, option: str, **fields: Any) -> C:
+        """The defaults with ``fields``, then the command-line ``FIELD=VALUE`` items (values read as YAML: true,
+        0.001, [8, 16]) applied; ConfigError naming ``option`` (e.g. ``--set``) for a malformed item, an unknown
+        field or a bad value."""
+        import yaml
+
+        values: dict[str, Any] = dict(fields)
+        for item in items:
+            key, sep, value = item.partition("=")
+            if not sep or not key:
+                raise ConfigError(f"{option} {item!r}: expected FIELD=VALUE (a {cls.__name__} field)")
+            try:
+                values[key] = yaml.safe_load(value)
+            except yaml.YAMLError:
+                raise ConfigError(f"{option} {item!r}: the value is not YAML") from None
+        return cls.from_mapping({**cls().to_mapping(), **values}, source=option)
 
     def to_mapping(self) -> dict[str, Any]:
         """Plain values, tuples as lists (YAML / ROS parameter friendly)."""

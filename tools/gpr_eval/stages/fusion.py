@@ -172,18 +172,9 @@ def run_once(data: dict[str, np.ndarray], config: Any, *, paced: bool = False) -
 def fusion_config(items: Sequence[str], *, use_gpr: bool) -> Any:  # noqa: ANN401 - a FusionConfig
     """`FusionConfig` with ``use_gpr`` and the ``FIELD=VALUE`` items (values read as YAML) applied; ConfigError
     (one line, naming --set) for a malformed item, an unknown field or a bad value."""
-    import yaml
-
-    from gpr_common.errors import ConfigError
     from gpr_fusion import FusionConfig
 
-    fields: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--set {item!r}: expected FIELD=VALUE (a FusionConfig field)")
-        fields[key] = yaml.safe_load(value)
-    return FusionConfig.from_mapping({**FusionConfig().to_mapping(), "use_gpr": use_gpr, **fields}, source="--set")
+    return FusionConfig.from_items(items, option="--set", use_gpr=use_gpr)
 
 
 def tenth_means_ms(per_update_ms: np.ndarray) -> tuple[float, float]:

@@ -136,26 +136,9 @@ def _benchmark_folders(args: argparse.Namespace) -> tuple[list[Path], dict[str, 
     return ensure_folders(entries, args.data_dir), seeds
 
 
-def _model_config(items: list[str], **fields: object):  # noqa: ANN202 - a gpr_odom ModelConfig
-    """`ModelConfig` with ``fields`` and the ``FIELD=VALUE`` items (YAML values) applied; ConfigError naming
-    --model-set for a malformed item, an unknown field or a bad value."""
-    import yaml
-
-    from gpr_common.errors import ConfigError
-    from gpr_odom.config import ModelConfig
-
-    values: dict[str, object] = dict(fields)
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--model-set {item!r}: expected FIELD=VALUE (a ModelConfig field)")
-        values[key] = yaml.safe_load(value)
-    return ModelConfig.from_mapping({**ModelConfig().to_mapping(), **values}, source="--model-set")
-
-
 def _main_odom(args: argparse.Namespace) -> int:
     from gpr_common.errors import ConfigError
-    from gpr_odom.config import SITES
+    from gpr_odom.config import SITES, ModelConfig
     from gpr_training.odom.config import LabelConfig, TrainConfig
 
     if args.sites is not None and set(args.sites) - set(SITES):
@@ -173,7 +156,8 @@ def _main_odom(args: argparse.Namespace) -> int:
                        device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch,
                        loss=args.loss)
     overrides = preproc_overrides(args.params)
-    mcfg = _model_config(args.model_set, architecture=args.architecture, variance_head=tcfg.loss == "beta_nll")
+    mcfg = ModelConfig.from_items(args.model_set, option="--model-set", architecture=args.architecture,
+                                  variance_head=tcfg.loss == "beta_nll")
     lcfg, pcfg = LabelConfig(), PreprocConfig(**overrides)
     out = args.out if args.out is not None else shipped_weights_path()
     t0 = time.monotonic()
