@@ -9,11 +9,11 @@ node drops before the estimator sees it: a stamp unset (0) or far ahead of the n
 (``stamp_unset``, ``stamp_future``: `gpr_common.stamps`), which the estimator would take for a
 clock that jumped.
 
-Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions sit in a
-callback group the executor never waits on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
-message waiting on either and feeds them to the estimator merged by stamp (each stream in its own arrival
-order): woken per message (1000 IMU messages a second at 5x replay) the node fell seconds behind on a loaded
-machine (docs/DESIGN.md, section 4.9). The keyframe timer takes the waiting messages too before it looks at
+Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions sit in
+callback groups the executor does not wait on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
+message waiting on either and feeds them to the estimator merged by clock era and stamp (each stream in its own
+arrival order; `_era`): woken per message (1000 IMU messages a second at 5x replay) the node fell seconds
+behind on a loaded machine (docs/DESIGN.md, section 4.9). The keyframe timer takes the waiting messages too before it looks at
 the clock, so a timer keyframe is made only when no IMU message is waiting: otherwise, with the node behind,
 the /clock subscription (depth 1, always the newest time) ran ahead of the queued IMU, the timer made
 keyframes at /clock and the queued samples became `imu_late`.
@@ -92,6 +92,7 @@ class FusionNode(GprNode[FusionConfig]):
         self.imu_rate_pub = (self.create_publisher(Odometry, IMU_RATE_TOPIC, RELIABLE_QOS)
                              if self.config.publish_imu_rate else None)
         self.tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE_QOS) if self.config.publish_tf else None
+        self.stream_eras = {IMU_TOPIC: [0, None], WHEEL_TOPIC: [0, None]}  # per stream: era, last stamp (`_era`)
         self.imu_group = PolledGroup()  # armed while the keyframe is near (see the module docstring)
         self.imu_per_poll = 1
         self.imu_sub = self.create_subscription(Imu, IMU_TOPIC, self.on_imu, INPUT_QOS, raw=True,
@@ -131,7 +132,7 @@ class FusionNode(GprNode[FusionConfig]):
             self._check_imu_frames(imu)
         streams = (self._decode(IMU_TOPIC, imu_from_cdr, imu, _IMU), self._decode(WHEEL_TOPIC, wheel_from_cdr, wheel,
                                                                                   _WHEEL))
-        for t_ns, kind, fields in heapq.merge(*streams, key=lambda item: (item[0], item[1])):
+        for _, t_ns, kind, fields in heapq.merge(*streams, key=lambda item: item[:3]):
             if kind == _IMU:
                 update = self._call(IMU_TOPIC, self.core.add_imu, t_ns, *fields)
                 self.publish(update)
@@ -163,7 +164,8 @@ class FusionNode(GprNode[FusionConfig]):
             self.set_diagnostic("imu frame_id mismatches", self.imu_frame_mismatches)
 
     def _decode(self, topic: str, decode, messages: list[bytes], kind: int) -> list[tuple]:  # noqa: ANN001
-        """(stamp, kind, fields) of each message that `decode` reads; the others are counted as dropped."""
+        """(era, stamp, kind, fields) of each message that `decode` reads (`_era`); the others are counted as
+        dropped."""
         out = []
         for data in messages:
             self.counters.receive(topic)
@@ -174,8 +176,19 @@ class FusionNode(GprNode[FusionConfig]):
                 continue
             if self._bad_stamp(topic, t_ns):
                 continue
-            out.append((t_ns, kind, fields))
+            out.append((self._era(topic, t_ns), t_ns, kind, fields))
         return out
+
+    def _era(self, topic: str, t_ns: int) -> int:
+        """The clock era of a sensor stream's message: it moves on when the stream's stamps jump back by more than
+        `clock_jump_back_s` (a bag loop), to at least the other stream's era. Merged by (era, stamp), a batch that
+        holds both sides of a loop feeds the old pass first; by stamp alone, a new-pass wheel sample went in
+        before old-pass IMU samples and the estimator reset twice."""
+        state = self.stream_eras[topic]
+        if state[1] is not None and t_ns < state[1] - self.jump_back_ns:
+            state[0] = max(state[0] + 1, *(era for era, _ in self.stream_eras.values()))
+        state[1] = t_ns
+        return state[0]
 
     def on_gpr(self, msg: TwistWithCovarianceStamped) -> None:
         """A speed over the window pair, stamped at its midpoint (the message carries no window)."""
