@@ -9,14 +9,14 @@ node drops before the estimator sees it: a stamp unset (0) or far ahead of the n
 (``stamp_unset``, ``stamp_future``: `gpr_common.stamps`), which the estimator would take for a
 clock that jumped.
 
-Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions sit in
-callback groups the executor does not wait on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every
-message waiting on either and feeds them to the estimator merged by clock era and stamp (each stream in its own
-arrival order; `_era`): woken per message (1000 IMU messages a second at 5x replay) the node fell seconds
-behind on a loaded machine (docs/DESIGN.md, section 4.9). The keyframe timer takes the waiting messages too before it looks at
-the clock, so a timer keyframe is made only when no IMU message is waiting: otherwise, with the node behind,
-the /clock subscription (depth 1, always the newest time) ran ahead of the queued IMU, the timer made
-keyframes at /clock and the queued samples became `imu_late`.
+Sensor input is polled (`gpr_common.ros.polling`): the /imu/data and /wheel/odometry subscriptions sit in callback
+groups the executor does not wait on, and a steady timer (every `INPUT_POLL_S` of wall time) takes every message
+waiting on either and feeds them to the estimator merged by clock era and stamp (each stream in its own arrival
+order; `_era`): woken per message (1000 IMU messages a second at 5x replay) the node fell seconds behind on a loaded
+machine (docs/DESIGN.md, section 4.9). The keyframe timer takes the waiting messages too before it looks at the
+clock, so a timer keyframe is made only when no IMU message is waiting: otherwise, with the node behind, the /clock
+subscription (depth 1, always the newest time) ran ahead of the queued IMU, the timer made keyframes at /clock and
+the queued samples became `imu_late`.
 
 The poll alone would make every keyframe wait up to `INPUT_POLL_S` for its last IMU sample. So once the keyframe is
 at most as many samples away as the last poll took (one at 1x), and at most `ARM_MAX_SAMPLES`, the IMU
