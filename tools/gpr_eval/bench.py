@@ -51,52 +51,52 @@ LINK_PUBLISHERS = {"/gpr/bscan_pair": "gpr_preproc", "/gpr/saliency": "gpr_salie
 _STARTED = re.compile(r"started (\S+) \(pid (\d+)")
 
 
-#: The networks the graph runs in each mode: GPR-OdomNet, and whether the gate decides which pairs are fused.
-MODE_NETWORKS = {"imu_we": (False, False), "continuous": (True, False), "intermittent": (True, True)}
-
-
 def mode_job(folder: Path, config: PipelineConfig, paths: ModelPaths, mode: str):  # noqa: ANN201 - SequenceResult
-    """One sequence through the pipeline of ``mode`` alone (a module-level function for the worker processes)."""
+    """One sequence through the pipeline of ``mode`` alone, with only the networks the graph runs in that mode
+    (GPR-OdomNet for the GPR modes, the gate for intermittent); a module-level function for the worker processes."""
+    from gpr_eval.config import GPR_FUSED_MODES
     from gpr_eval.pipeline import evaluate_prepared, prepare_sequence
 
-    odometry, gated = MODE_NETWORKS[mode]
-    variants = (config.eval.gate_variant,) if gated else ()
-    prepared = prepare_sequence(folder, config, paths, variants=variants, odometry=odometry)
+    variants = (config.eval.gate_variant,) if mode == "intermittent" else ()
+    prepared = prepare_sequence(folder, config, paths, variants=variants, odometry=mode in GPR_FUSED_MODES)
     return evaluate_prepared(prepared, config, modes=(mode,))
 
 
 def mode_benchmark(
     folders: Sequence[Path], config: PipelineConfig, paths: ModelPaths, *, jobs: int = 2, progress: bool = False
 ) -> dict[str, dict[str, Any]]:
-    """Per mode of `MODE_NETWORKS`: the real-time factor of its pipeline over ``folders`` on ``jobs`` workers
-    (wall time from the first worker's start to the last result, so process start-up counts)."""
-    from gpr_eval.batch import run_jobs, run_seconds
+    """Per mode of `MODES`: `speed_figures` of its pipeline over ``folders`` on ``jobs`` workers (wall time from
+    the first worker's start to the last result, so process start-up counts)."""
+    from gpr_eval.batch import run_jobs
+    from gpr_eval.config import MODES
 
     lean = config.eval.replace(references=False, model_based_reader=False)
     config = dataclasses.replace(config, eval=lean)
     out: dict[str, dict[str, Any]] = {}
-    for mode in MODE_NETWORKS:
+    for mode in MODES:
         t0 = time.perf_counter()
         results = run_jobs(mode_job, [(Path(f), config, paths, mode) for f in folders],
                            names=[Path(f).name for f in folders], jobs=jobs, progress=progress, desc=mode)
-        wall_s = time.perf_counter() - t0
-        skipped = sorted({m for r in results for m in r.skipped})
-        data_s, cpu_s, stages = run_seconds(results)
-        out[mode] = {"data_s": data_s, "wall_s": wall_s, "cpu_s": cpu_s, "jobs": jobs,
-                     "real_time_factor": data_s / wall_s if wall_s > 0 else float("nan"),
-                     "stage_s": stages, "skipped": skipped}
+        out[mode] = speed_figures(results, time.perf_counter() - t0, jobs)
     return out
 
 
 def offline_benchmark(
     folders: Sequence[Path], config: PipelineConfig, paths: ModelPaths, *, jobs: int = 2, progress: bool = False
 ) -> dict[str, Any]:
-    """Real-time factors of the offline pipeline over ``folders``: per stage and in total."""
-    from gpr_eval.batch import evaluate_folders, run_seconds
+    """`speed_figures` of the whole evaluation over ``folders``, as `gpr-loc evaluate` runs it."""
+    from gpr_eval.batch import evaluate_folders
 
     t0 = time.perf_counter()
     results = evaluate_folders(folders, config, paths, jobs=jobs, progress=progress)
-    wall_s = time.perf_counter() - t0
+    return speed_figures(results, time.perf_counter() - t0, jobs)
+
+
+def speed_figures(results: Sequence[Any], wall_s: float, jobs: int) -> dict[str, Any]:
+    """Real-time factors of evaluated sequences (`SequenceResult`) that took ``wall_s`` on ``jobs`` workers: in
+    total, per core of worker CPU, per stage (the workers' stage seconds summed), and the modes skipped."""
+    from gpr_eval.batch import run_seconds
+
     data_s, cpu_s, stages = run_seconds(results)
     return {
         "sequences": [r.name for r in results],

@@ -51,13 +51,14 @@ def test_the_cpu_sampler_reads_the_pids_from_the_launcher_log_and_measures_a_bus
 
 def test_each_modes_pipeline_runs_only_the_networks_that_mode_needs_and_the_same_fusion(
         evaluated, short_sequence, random_models):
-    from gpr_eval.bench import MODE_NETWORKS, mode_job
+    from gpr_eval.bench import mode_job
+    from gpr_eval.config import MODES
     from gpr_eval.pipeline import PipelineConfig
 
     config = PipelineConfig()
     config = PipelineConfig(eval=config.eval.replace(references=False, model_based_reader=False))
     stages = {}
-    for mode in MODE_NETWORKS:
+    for mode in MODES:
         result = mode_job(short_sequence, config, random_models, mode)
         assert list(result.modes) == [mode]
         assert result.modes[mode].ate.ate_m == pytest.approx(evaluated.modes[mode].ate.ate_m, rel=1e-9)

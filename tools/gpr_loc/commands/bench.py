@@ -158,7 +158,7 @@ def _offline(args: argparse.Namespace) -> dict:
     print(f"  {'mode':<14} {'wall s':>8} {'x real time':>12}   largest stages [s, summed over the workers]")
     for mode, m in modes.items():
         top = sorted(m["stage_s"].items(), key=lambda kv: -kv[1])[:3]
-        note = f"  (skipped: {', '.join(m['skipped'])})" if m["skipped"] else ""
+        note = f"  (skipped: {', '.join(m['skipped_modes'])})" if m["skipped_modes"] else ""
         print(f"  {mode:<14} {m['wall_s']:>8.1f} {m['real_time_factor']:>12.1f}   "
               + ", ".join(f"{k} {v:.1f}" for k, v in top) + note)
     res: dict = {"sequences": [Path(f).name for f in folders], "data_s": data_s, "jobs": args.jobs, "modes": modes}

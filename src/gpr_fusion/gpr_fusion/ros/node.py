@@ -123,8 +123,8 @@ class FusionNode(GprNode[FusionConfig]):
         self.take_sensors(wheel=[data])
 
     def take_sensors(self, *, imu: list[bytes] | None = None, wheel: list[bytes] | None = None) -> int:
-        """Feed `imu`, `wheel` (CDR) and every message waiting on their subscriptions to the estimator, by stamp;
-        arm the IMU group when the keyframe is near. Returns the number of IMU messages fed."""
+        """Feed `imu`, `wheel` (CDR) and every message waiting on their subscriptions to the estimator, by clock era
+        and stamp; arm the IMU group when the keyframe is near. Returns the number of IMU messages taken."""
         imu, wheel = imu or [], wheel or []
         take_waiting(self.imu_sub, imu)
         take_waiting(self.wheel_sub, wheel)
