@@ -8,28 +8,8 @@ import pytest
 from gpr_common.errors import ConfigError
 from gpr_odom.errors import OdomInputError
 from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS, FocusConfig, FocusReader, pair_block, read_pairs
-from gpr_sim.radar import ANTENNA_SEP_M, ricker
 
 WAVE_SPEED_MPNS = 0.104
-T_TX_NS = 1.5  # the transmit time in a preprocessed window: FocusConfig.time_zero_row (7.5) * 0.2 ns
-
-
-def point_reflector_block(
-    rng: np.random.Generator, delta_m: float, *, n_traces: int = 72, n_points: int = 8, noise: float = 0.05
-) -> np.ndarray:
-    """``(201, n_traces)``: point reflectors at 0.1-0.6 m depth passed at ``delta_m`` per trace, as the
-    generator renders them (Ricker echoes at two-way times 2 sqrt(d^2 + x^2 + (sep/2)^2) / v, beam pattern,
-    spherical spreading), plus white noise relative to the strongest echo."""
-    x = np.arange(n_traces) * delta_m
-    t_ns = np.arange(201) * 0.2
-    img = np.zeros((201, n_traces))
-    for _ in range(n_points):
-        x_r, depth = rng.uniform(x[0], x[-1]), rng.uniform(0.1, 0.6)
-        r = np.sqrt(depth**2 + (x - x_r) ** 2 + (ANTENNA_SEP_M / 2) ** 2)
-        beam = np.exp(-((np.arctan2(np.abs(x - x_r), depth) / np.radians(55.0)) ** 2))
-        img += beam * ricker(t_ns[:, None] - (T_TX_NS + 2.0 * r / WAVE_SPEED_MPNS)) / r
-    img /= np.abs(img).max()
-    return img + noise * rng.normal(size=img.shape)
 
 
 @pytest.fixture(scope="module")
@@ -38,9 +18,11 @@ def reader() -> FocusReader:
 
 
 @pytest.mark.parametrize("delta_m", [0.02, 0.03, 0.04, 0.05])
-def test_the_reader_recovers_the_distance_per_trace_of_point_reflectors_at_a_known_speed(reader, delta_m):
+def test_the_reader_recovers_the_distance_per_trace_of_point_reflectors_at_a_known_speed(
+    reader, delta_m, point_reflectors
+):
     rng = np.random.default_rng(11)
-    readings = [reader.read(point_reflector_block(rng, delta_m)) for _ in range(7)]
+    readings = [reader.read(point_reflectors(rng, delta_m)) for _ in range(7)]
     ratios = np.array([r.peak_delta_m / delta_m for r in readings])
     assert all(r.read for r in readings)
     assert np.all(np.abs(ratios - 1.0) < 0.05), ratios
@@ -55,14 +37,14 @@ def test_a_noise_only_block_is_not_read(reader):
     assert reading.curve.shape == (reader.cfg.n_candidates,)
 
 
-def test_a_standing_cart_is_not_read(reader):
+def test_a_standing_cart_is_not_read(reader, point_reflectors):
     rng = np.random.default_rng(4)
-    block = np.repeat(point_reflector_block(rng, 0.03, n_traces=1, noise=0.0), 72, axis=1)
+    block = np.repeat(point_reflectors(rng, 0.03, n_traces=1, noise=0.0), 72, axis=1)
     assert not reader.read(block + 0.05 * rng.normal(size=block.shape)).read
 
 
-def test_a_wrong_wave_speed_scales_the_reading_one_to_one():
-    block = point_reflector_block(np.random.default_rng(5), 0.03)
+def test_a_wrong_wave_speed_scales_the_reading_one_to_one(point_reflectors):
+    block = point_reflectors(np.random.default_rng(5), 0.03)
     right = FocusReader(FocusConfig(wave_speed_mpns=WAVE_SPEED_MPNS)).read(block).peak_delta_m
     fast = FocusReader(FocusConfig(wave_speed_mpns=1.1 * WAVE_SPEED_MPNS)).read(block).peak_delta_m
     assert fast / right == pytest.approx(1.1, rel=0.03)
@@ -81,9 +63,9 @@ def test_a_pair_block_is_prev_then_the_last_k_traces_of_curr():
         pair_block(prev, curr[:, :5], 3)
 
 
-def test_reading_many_pairs_gives_each_pairs_distance_between_the_window_stamps(reader):
+def test_reading_many_pairs_gives_each_pairs_distance_between_the_window_stamps(reader, point_reflectors):
     rng = np.random.default_rng(8)
-    blocks = [point_reflector_block(rng, d) for d in (0.03, 0.04)]
+    blocks = [point_reflectors(rng, d) for d in (0.03, 0.04)]
     prev = np.stack([b[:, :64] for b in blocks])
     curr = np.stack([b[:, 8:] for b in blocks])
     dist, conf = read_pairs(prev, curr, 8, reader.cfg)

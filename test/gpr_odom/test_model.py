@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
 from gpr_odom.config import ModelConfig
 from gpr_odom.errors import OdomInputError
-from gpr_odom.model import GprOdomNet, parameter_count
+from gpr_odom.model import DipSpectrum, GprOdomNet, parameter_count
 
 
 def windows(cfg: ModelConfig, batch: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+    """Random pairs ``(batch, R, W)`` whose windows overlap as a real pair's do: curr is prev moved on by k traces."""
     g = torch.Generator().manual_seed(seed)
-    shape = (batch, cfg.rows, cfg.window_traces)
-    return torch.randn(shape, generator=g), torch.randn(shape, generator=g)
+    block = torch.randn((batch, cfg.rows, cfg.window_traces + cfg.step_traces), generator=g)
+    return block[:, :, : cfg.window_traces], block[:, :, cfg.step_traces :]
 
 
 def test_the_default_model_maps_a_batch_of_pairs_to_one_finite_distance_each():
@@ -160,3 +162,48 @@ def test_each_sites_row_weights_scale_the_input_rows_of_its_own_pairs_only(small
 def test_without_row_whitening_the_model_has_no_row_weights(small_cfg):
     model = GprOdomNet(type(small_cfg).from_mapping({**small_cfg.to_mapping(), "whiten_rows": False}))
     assert not hasattr(model, "row_weight") and "row_weight" not in model.state_dict()
+
+
+def dip_spectra(blocks: np.ndarray) -> tuple[DipSpectrum, np.ndarray]:
+    """The default dip spectrum and its outputs ``(B, features)`` for blocks ``(B, 201, 72)``."""
+    dip = DipSpectrum(ModelConfig(dip_spectrum=True))
+    with torch.no_grad():
+        return dip, dip(torch.from_numpy(blocks).float()).numpy()
+
+
+@pytest.mark.parametrize("delta_m", [0.015, 0.03, 0.05])
+def test_the_dip_spectrum_reaches_the_steepest_dip_a_diffraction_has_at_that_speed(delta_m, point_reflectors):
+    # a diffraction's limbs dip at most 2 delta / v ns per trace: 95 % of the echo power lies below that, and beyond
+    # 0.7 of it (the limbs fade with the beam, so the last bins are weak)
+    rng = np.random.default_rng(2)
+    blocks = np.stack([point_reflectors(rng, delta_m) for _ in range(8)])
+    dip, echo = dip_spectra(blocks)
+    _, noise = dip_spectra(0.05 * rng.normal(size=blocks.shape))
+    excess = np.clip(np.exp(echo) - np.exp(noise).mean(axis=0), 0.0, None)  # (B, features)
+    upper = dip.dip_edges_ns_per_trace[:, 1].numpy()
+    bins = np.unique(upper)
+    per_bin = np.stack([excess[:, upper == u].sum(axis=1) for u in bins], axis=1)  # (B, dip bins), bands summed
+    share = np.cumsum(per_bin, axis=1) / per_bin.sum(axis=1, keepdims=True)
+    reach = np.median(bins[np.argmax(share >= 0.95, axis=1)])
+    steepest = 2.0 * delta_m / 0.104
+    assert 0.7 * steepest <= reach <= 1.05 * steepest + 0.05, (reach, steepest)
+
+
+def test_the_dip_spectrum_is_the_same_for_the_block_passed_backwards_and_at_any_amplitude(point_reflectors):
+    block = point_reflectors(np.random.default_rng(4), 0.03)
+    _, out = dip_spectra(np.stack([block, block[:, ::-1], 300.0 * block]))
+    np.testing.assert_allclose(out[1], out[0], rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(out[2], out[0], rtol=1e-4, atol=1e-4)
+
+
+def test_the_dip_spectrum_of_diffractions_stands_out_of_the_noise_and_noise_alone_is_flat(point_reflectors):
+    rng = np.random.default_rng(6)
+    dip, noise = dip_spectra(rng.normal(size=(16, 201, 72)))
+    _, echo = dip_spectra(np.stack([point_reflectors(rng, 0.03) for _ in range(16)]))
+    lower = dip.dip_edges_ns_per_trace[:, 0].numpy()
+    last_of_band = np.append(lower[1:] == 0, True)  # cut by the Nyquist wavenumber: a few cells only
+    inner = (lower > 0) & ~last_of_band  # and past dip 0, where the mean trace went
+    level = np.median(noise[:, inner])
+    assert np.abs(noise[:, inner].mean(axis=0) - level).max() < 0.6
+    below = inner & (dip.dip_edges_ns_per_trace[:, 1] <= 0.5).numpy()  # under 2 delta / v = 0.58 ns per trace
+    assert np.median(echo[:, below]) > level + 2.0  # e^2: over 7 times the noise power

@@ -98,19 +98,35 @@ class ModelConfig(Config):
         "TrainConfig.loss beta_nll): a pair over ground with nothing to read gets a wide variance instead of "
         "pulling the mean towards the label average",
     )
+    dip_spectrum: bool = param(
+        False, "paper: the head also gets the pair's dip spectrum (`gpr_odom.model.DipSpectrum`): the power of the "
+        "k + W traces in bins of dip |wavenumber| / frequency, over the noise level. A diffraction's limbs dip at "
+        "most 2 delta / v ns per trace at any depth, so the spectrum's reach in dip is the speed",
+    )
+    dip_bins: int = param(24, "dip spectrum: bins from dip 0 to dip_max_ns_per_trace (one more beyond)",
+                          unit="bins", lo=2, hi=256)
+    dip_max_ns_per_trace: float = param(1.2, "dip spectrum: the largest binned dip (2 delta / v at 6 cm per trace "
+                                        "and 0.1 m/ns)", unit="ns/trace", lo=0.05, hi=10.0)
+    dip_bands: int = param(3, "dip spectrum: frequency bands, each with its own dip bins", unit="bands", lo=1, hi=16)
+    dip_f_min_mhz: float = param(150.0, "dip spectrum: lowest frequency kept", unit="MHz", lo=1.0, hi=5000.0)
+    dip_f_max_mhz: float = param(1000.0, "dip spectrum: highest frequency kept", unit="MHz", lo=2.0, hi=5000.0)
     sites: tuple[str, ...] = param(SITES, "sites with a learned scale, in index order (one more = unknown)")
-    step_traces: int = param(8, "block: traces k between the two windows (the preprocessing's pair_step_traces)",
-                             unit="traces", lo=1, hi=1024)
+    step_traces: int = param(
+        8, "block and dip spectrum: traces k between the two windows (the preprocessing's pair_step_traces)",
+        unit="traces", lo=1, hi=1024,
+    )
     tau_rows: int = param(128, "block: rows of the squared-time grid from t_min_ns^2 to t_max_ns^2", unit="rows",
                           lo=8, hi=4096)
     time_zero_row: float = param(
-        7.5, "block: row of the transmit time in a window (the air wave's peak on the preprocessing's "
+        7.5, "block and dip spectrum: row of the transmit time in a window (the air wave's peak on the preprocessing's "
         "zero_time_sample 10, less the 0.15 m antenna separation at the speed of light: 2.5 rows)", unit="rows",
         lo=-100.0, hi=4096.0,
     )
-    t_min_ns: float = param(2.0, "block: earliest two-way time after the transmit kept", unit="ns", lo=0.0, hi=1e3)
-    t_max_ns: float = param(24.0, "block: latest two-way time kept", unit="ns", lo=0.1, hi=1e3)
-    sample_interval_ns: float = param(0.2, "block: fast-time sample interval", unit="ns", lo=0.001, hi=10.0)
+    t_min_ns: float = param(2.0, "block and dip spectrum: earliest two-way time after the transmit kept", unit="ns",
+                            lo=0.0, hi=1e3)
+    t_max_ns: float = param(24.0, "block and dip spectrum: latest two-way time kept", unit="ns", lo=0.1, hi=1e3)
+    sample_interval_ns: float = param(0.2, "block and dip spectrum: fast-time sample interval", unit="ns", lo=0.001,
+                                      hi=10.0)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -123,6 +139,10 @@ class ModelConfig(Config):
                 raise ConfigError(f"{self.component}.t_max_ns: need t_min_ns < t_max_ns <= the window's last row")
             if self.step_traces > self.window_traces:
                 raise ConfigError(f"{self.component}.step_traces: exceeds window_traces {self.window_traces}")
+        if self.dip_spectrum and self.architecture != "paper":
+            raise ConfigError(f"{self.component}.dip_spectrum: only with architecture paper")
+        if self.dip_spectrum and not self.dip_f_min_mhz < self.dip_f_max_mhz < 500e3 / self.sample_interval_ns:
+            raise ConfigError(f"{self.component}.dip_f_max_mhz: need dip_f_min_mhz < dip_f_max_mhz < Nyquist")
         if h < 8 or w < 8:
             raise ConfigError(
                 f"{self.component}: a {self.rows}x{w} window pooled by {self.depth_pool} is too small"

@@ -62,6 +62,18 @@ def remove_mean_trace(x: torch.Tensor) -> torch.Tensor:
     return x - x.mean(dim=-1, keepdim=True)
 
 
+def pair_block(prev: torch.Tensor, curr: torch.Tensor, k: int) -> torch.Tensor:
+    """The pair's ``k + W`` traces: prev ``(B, R, W)``, then the last k traces of curr ``(B, R, W)``, curr rescaled
+    to prev's amplitude over the ``W - k`` traces they share, less their mean trace (each window may come scaled on
+    its own, and flat echoes carry no speed).
+
+    Shape: -> ``(B, R, W + k)``."""
+    w = prev.shape[2]
+    shared_prev, shared_curr = remove_mean_trace(prev[:, :, k:]), remove_mean_trace(curr[:, :, : w - k])
+    gain = torch.sqrt((shared_prev.square().mean(dim=(1, 2)) + _EPS) / (shared_curr.square().mean(dim=(1, 2)) + _EPS))
+    return torch.cat([prev, gain[:, None, None] * curr[:, :, w - k :]], dim=2)
+
+
 class FeatureExtractor(nn.Module):
     """Conv blocks shared by both windows: conv (5x5 first, then 3x3), batch norm, ReLU; the
     first three blocks halve both axes with a max pool.
@@ -105,6 +117,67 @@ class DifferenceAttention(nn.Module):
     def forward(self, d: torch.Tensor) -> torch.Tensor:
         a_c = self.channel(d.mean(dim=(2, 3)))[:, :, None, None]
         return d * a_c * self.spatial(d)
+
+
+class DipSpectrum(nn.Module):
+    """The dip spectrum of a pair's block: how its power spreads over dip, per frequency band.
+
+    The block (the ``k + W`` traces, rows ``t_min_ns`` to ``t_max_ns`` after the transmit) loses its mean
+    trace, is tapered (Hann along both axes) and Fourier transformed in time (frequency f) and along the
+    track (wavenumber k, cycles per trace; k and -k are summed: backward motion mirrors the block). A
+    diffraction's limbs dip at most ``2 delta / v`` ns per trace whatever its depth, so its power lies at
+    dips ``|k| / f`` below that: the spectrum's reach in dip scales with the speed, and it does not depend
+    on where in the block a diffraction lies. The output is, per frequency band and dip bin, the log of the
+    mean power per spectral cell over the block's noise level (the median cell at the highest wavenumbers,
+    where no echo reaches: the top quarter of the wavenumbers): white noise alone gives the same value in every bin.
+
+    Shape:
+        block ``(B, R, N)`` (rows already weighted, N = k + W) -> ``(B, n_features)``: for each band the dip bins
+        its wavenumbers reach (at most ``dip_bins + 1``), in the order of `dip_edges_ns_per_trace`.
+    """
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.r0 = max(0, int(round(cfg.time_zero_row + cfg.t_min_ns / cfg.sample_interval_ns)))
+        self.r1 = min(cfg.rows, int(round(cfg.time_zero_row + cfg.t_max_ns / cfg.sample_interval_ns)) + 1)
+        n_cols = cfg.window_traces + cfg.step_traces
+        self.n_t = 1 << (self.r1 - self.r0 - 1).bit_length()
+        self.n_x = 1 << (n_cols - 1).bit_length()
+        f_ghz = torch.arange(self.n_t, dtype=torch.float64) / (self.n_t * cfg.sample_interval_ns)
+        keep = (f_ghz >= cfg.dip_f_min_mhz / 1e3) & (f_ghz <= cfg.dip_f_max_mhz / 1e3)
+        self.f0, self.f1 = int(keep.nonzero()[0]), int(keep.nonzero()[-1]) + 1
+        n_k = self.n_x // 2 + 1
+        self.noise_columns = max(1, n_k // 4)
+        dip = (torch.arange(n_k, dtype=torch.float64) / self.n_x)[None, :] / f_ghz[self.f0 : self.f1, None]
+        dip_bin = torch.clamp((dip / cfg.dip_max_ns_per_trace * cfg.dip_bins).long(), max=cfg.dip_bins)
+        band = (torch.arange(self.f1 - self.f0) * cfg.dip_bands // (self.f1 - self.f0))[:, None].expand_as(dip_bin)
+        column = (band * (cfg.dip_bins + 1) + dip_bin).flatten()
+        width = cfg.dip_max_ns_per_trace / cfg.dip_bins
+        lower = torch.arange(cfg.dip_bins + 1, dtype=torch.float64) * width
+        edges = torch.stack([lower, torch.cat([lower[1:], torch.tensor([torch.inf])])], 1).repeat(cfg.dip_bands, 1)
+        pool = torch.zeros(column.numel(), cfg.dip_bands * (cfg.dip_bins + 1), dtype=torch.float64)
+        pool[torch.arange(column.numel()), column] = 1.0
+        used = pool.sum(dim=0) > 0  # high bands have no cells at the steepest dips (beyond the Nyquist wavenumber)
+        pool = pool[:, used] / pool[:, used].sum(dim=0, keepdim=True)
+        self.register_buffer("pool", pool.float())  # (F * K, features): the mean over a bin's cells
+        taper = torch.outer(torch.hann_window(self.r1 - self.r0, periodic=False, dtype=torch.float64),
+                            torch.hann_window(n_cols, periodic=False, dtype=torch.float64))
+        self.register_buffer("taper", taper.float())
+        #: (features, 2) the dip range [ns/trace] of each output, lower and upper edge (inf for the last bin)
+        self.dip_edges_ns_per_trace = edges[used]
+        self.n_features = pool.shape[1]
+
+    def forward(self, block: torch.Tensor) -> torch.Tensor:
+        x = block[:, self.r0 : self.r1]
+        x = (x - x.mean(dim=-1, keepdim=True)) * self.taper
+        spec = torch.fft.fft(torch.fft.fft(x, n=self.n_t, dim=1)[:, self.f0 : self.f1], n=self.n_x, dim=2)
+        power = spec.real.square() + spec.imag.square()  # (B, F, n_x)
+        half = self.n_x // 2
+        mirrored = power[:, :, 1:half] + torch.flip(power[:, :, half + 1 :], dims=[2])  # k and -k summed
+        folded = torch.cat([power[:, :, :1], mirrored, power[:, :, half : half + 1]], dim=2)  # (B, F, n_x / 2 + 1)
+        noise = folded[:, :, -self.noise_columns :].flatten(1).median(dim=1).values  # (B,)
+        density = folded.flatten(1) @ self.pool
+        return torch.log(density / (noise[:, None] + _EPS) + 1e-3)
 
 
 class BlockReader(nn.Module):
@@ -196,8 +269,12 @@ class GprOdomNet(nn.Module):
         self.extractor = FeatureExtractor(self.cfg.channels)
         self.attention = DifferenceAttention(c)
         self.depth_bins = nn.AdaptiveAvgPool1d(self.cfg.depth_bins)
+        n_dip = 0
+        if self.cfg.dip_spectrum:
+            self.dip = DipSpectrum(self.cfg)
+            n_dip = self.dip.n_features
         self.head = nn.Sequential(
-            nn.Linear(c * self.cfg.depth_bins + c, self.cfg.fc_hidden),
+            nn.Linear(c * self.cfg.depth_bins + c + n_dip, self.cfg.fc_hidden),
             nn.ReLU(),
             nn.Dropout(self.cfg.dropout),
             nn.Linear(self.cfg.fc_hidden, self.n_outputs),
@@ -274,7 +351,10 @@ class GprOdomNet(nn.Module):
             d = self.attention((f1 - f2).abs())
             dissimilar = self.depth_bins(d.mean(dim=3)).flatten(1)  # (B, C * bins)
             similar = nn.functional.cosine_similarity(f1.flatten(2), f2.flatten(2), dim=2, eps=1e-6)  # (B, C)
-            y = self.head(torch.cat([dissimilar, similar], dim=1))
+            parts = [dissimilar, similar]
+            if self.cfg.dip_spectrum:
+                parts.append(self.dip(pair_block(prev, curr, self.cfg.step_traces)))
+            y = self.head(torch.cat(parts, dim=1))
         dist = (self.label_mean_m + self.label_std_m * y[:, 0]) * torch.exp(log_scale)
         if not self.cfg.variance_head:
             return dist, None
