@@ -61,15 +61,32 @@ class Benchmark:
         return tuple(dict.fromkeys(s.site for s in self.sequences))
 
 
-def _entry(where: str, raw: Any, site: str, split: str) -> BenchmarkSequence:
-    if not isinstance(raw, dict) or set(raw) != {"seed", "duration_s"}:
-        raise BenchmarkError(f"{where}: expected {{seed: N, duration_s: S}}, got {raw!r}")
-    seed, duration = raw["seed"], raw["duration_s"]
+def _seed(where: str, seed: Any) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise BenchmarkError(f"{where}: seed must be a non-negative integer, got {seed!r}")
+    return seed
+
+
+def _entries(where: str, raw: Any, site: str, split: str) -> list[BenchmarkSequence]:
+    """One entry, ``{seed: N, duration_s: S}``, or a range of seeds, ``{seeds: [FIRST, LAST], duration_s: S}`` (one
+    sequence per seed, LAST included)."""
+    if not isinstance(raw, dict) or set(raw) not in ({"seed", "duration_s"}, {"seeds", "duration_s"}):
+        raise BenchmarkError(f"{where}: expected {{seed: N, duration_s: S}} or {{seeds: [FIRST, LAST], duration_s: S}}"
+                             f", got {raw!r}")
+    duration = raw["duration_s"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0:
         raise BenchmarkError(f"{where}: duration_s must be a positive number, got {duration!r}")
-    return BenchmarkSequence(site, seed, float(duration), split)
+    if "seed" in raw:
+        seeds = [_seed(where, raw["seed"])]
+    else:
+        span = raw["seeds"]
+        if not isinstance(span, list) or len(span) != 2:
+            raise BenchmarkError(f"{where}: seeds must be [FIRST, LAST], got {span!r}")
+        first, last = (_seed(where, s) for s in span)
+        if last < first:
+            raise BenchmarkError(f"{where}: seeds [{first}, {last}]: LAST is below FIRST")
+        seeds = list(range(first, last + 1))
+    return [BenchmarkSequence(site, seed, float(duration), split) for seed in seeds]
 
 
 def parse_benchmark(data: Any, *, source: str = "benchmark") -> Benchmark:
@@ -88,12 +105,12 @@ def parse_benchmark(data: Any, *, source: str = "benchmark") -> Benchmark:
             if not isinstance(entries, list):
                 raise BenchmarkError(f"{source}: sites.{site}.{split} must be a list")
             for i, raw in enumerate(entries):
-                seq = _entry(f"{source}: sites.{site}.{split}[{i}]", raw, site, split)
-                if (site, seq.seed) in seen:
-                    where = f"{source}: sites.{site}.{split}[{i}]"
-                    raise BenchmarkError(f"{where}: seed {seq.seed} is used twice")
-                seen.add((site, seq.seed))
-                sequences.append(seq)
+                where = f"{source}: sites.{site}.{split}[{i}]"
+                for seq in _entries(where, raw, site, split):
+                    if (site, seq.seed) in seen:
+                        raise BenchmarkError(f"{where}: seed {seq.seed} is used twice")
+                    seen.add((site, seq.seed))
+                    sequences.append(seq)
         train_s = sum(s.duration_s for s in sequences if s.site == site and s.split == "train")
         if train_s < MIN_TRAIN_S_PER_SITE:
             need = f"need >= {MIN_TRAIN_S_PER_SITE:.0f} s"

@@ -65,6 +65,12 @@ def _doc() -> dict:
         (lambda d: d["sites"].update(moon=d["sites"]["nsh_b"]), "unknown site 'moon'"),
         (lambda d: d["sites"]["nsh_b"]["train"][0].update(seed=-1), "sites.nsh_b.train[0]: seed must be"),
         (lambda d: d.update(version=2), "version: 1"),
+        (lambda d: d["sites"]["nsh_b"]["train"].append({"seeds": [899, 901], "duration_s": 80}),
+         "seed 901 is used twice"),
+        (lambda d: d["sites"]["nsh_b"]["train"].append({"seeds": [300, 299], "duration_s": 80}), "LAST is below FIRST"),
+        (lambda d: d["sites"]["nsh_b"]["train"].append({"seeds": [300], "duration_s": 80}), "seeds must be"),
+        (lambda d: d["sites"]["nsh_b"]["train"].append({"seeds": [300, 301], "seed": 3, "duration_s": 80}),
+         "expected {seed: N"),
     ],
 )
 def test_a_broken_benchmark_is_refused_with_the_place_named(change, message: str) -> None:
@@ -72,6 +78,14 @@ def test_a_broken_benchmark_is_refused_with_the_place_named(change, message: str
     change(doc)
     with pytest.raises(BenchmarkError, match=message.replace("[", r"\[").replace("]", r"\]")):
         parse_benchmark(doc, source="bench.yaml")
+
+
+def test_a_range_of_seeds_is_one_sequence_per_seed_its_last_included() -> None:
+    doc = _doc()
+    doc["sites"]["nsh_b"]["train"] = [{"seeds": [500, 519], "duration_s": 50}]
+    train = parse_benchmark(doc).select(split="train", site="nsh_b")
+    assert [s.seed for s in train] == list(range(500, 520))
+    assert all(s.duration_s == 50.0 and s.split == "train" for s in train)
 
 
 def test_a_missing_or_unparsable_file_is_a_benchmark_error(tmp_path: Path) -> None:
