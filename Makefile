@@ -42,8 +42,10 @@ demo: setup
 
 # Regenerate the shipped weights in order (benchmark train split, generated into data/benchmark when
 # missing): GPR-OdomNet first, then HVS-Net and its ablations, whose labels come from the odometry errors.
+# Two torch threads: nothing else runs meanwhile.
 train: setup
-	@start=$$(date +%s); $(VENV)/bin/gpr-loc train odom && $(VENV)/bin/gpr-loc train saliency; rc=$$?; \
+	@start=$$(date +%s); $(VENV)/bin/gpr-loc train odom --threads 2 && $(VENV)/bin/gpr-loc train saliency --threads 2; \
+	  rc=$$?; \
 	  echo "make train: every shipped weight regenerated in $$(( $$(date +%s) - start )) s (exit $$rc)"; exit $$rc
 
 # The reliability suite (also part of `make test`), recorded: what was tried, how often, what survived,

@@ -12,25 +12,16 @@
 #   - a (site, seed) pair appears only once, so no two splits share a subsurface.
 # The protocol: models train on `train`; every choice of recipe, architecture, threshold, prior
 # or label rule is made on `val`; `test` is only reported (`gpr-loc evaluate --split val|test`).
-# The training split is many short sequences (12 x 80 s per site) rather than a few long ones:
-# every seed is a new subsurface, and an odometry network needs many to generalise to unseen ones.
-# The whole benchmark (9360 s of data) generates in about a minute on one core.
+# The training split is many short sequences (72 x 80 s per site) rather than a few long ones:
+# every seed is a new subsurface, and an odometry network needs many to generalise to unseen ones
+# (with 12 or 36 per site GPR-OdomNet reads validation no better; README, "Reading the radar").
+# An entry is one seed, {seed: N, duration_s: S}, or a range, {seeds: [FIRST, LAST], duration_s: S}.
+# The whole benchmark (23760 s of data) generates in a few minutes on one core.
 version: 1
 sites:
   gates_g:
     train:
-      - {seed: 101, duration_s: 80}
-      - {seed: 102, duration_s: 80}
-      - {seed: 103, duration_s: 80}
-      - {seed: 104, duration_s: 80}
-      - {seed: 105, duration_s: 80}
-      - {seed: 106, duration_s: 80}
-      - {seed: 107, duration_s: 80}
-      - {seed: 108, duration_s: 80}
-      - {seed: 109, duration_s: 80}
-      - {seed: 110, duration_s: 80}
-      - {seed: 111, duration_s: 80}
-      - {seed: 112, duration_s: 80}
+      - {seeds: [101, 172], duration_s: 80}
     val:
       - {seed: 801, duration_s: 180}
       - {seed: 802, duration_s: 180}
@@ -47,18 +38,7 @@ sites:
       - {seed: 906, duration_s: 180}
   nsh_b:
     train:
-      - {seed: 101, duration_s: 80}
-      - {seed: 102, duration_s: 80}
-      - {seed: 103, duration_s: 80}
-      - {seed: 104, duration_s: 80}
-      - {seed: 105, duration_s: 80}
-      - {seed: 106, duration_s: 80}
-      - {seed: 107, duration_s: 80}
-      - {seed: 108, duration_s: 80}
-      - {seed: 109, duration_s: 80}
-      - {seed: 110, duration_s: 80}
-      - {seed: 111, duration_s: 80}
-      - {seed: 112, duration_s: 80}
+      - {seeds: [101, 172], duration_s: 80}
     val:
       - {seed: 801, duration_s: 180}
       - {seed: 802, duration_s: 180}
@@ -75,18 +55,7 @@ sites:
       - {seed: 906, duration_s: 180}
   nsh_h:
     train:
-      - {seed: 101, duration_s: 80}
-      - {seed: 102, duration_s: 80}
-      - {seed: 103, duration_s: 80}
-      - {seed: 104, duration_s: 80}
-      - {seed: 105, duration_s: 80}
-      - {seed: 106, duration_s: 80}
-      - {seed: 107, duration_s: 80}
-      - {seed: 108, duration_s: 80}
-      - {seed: 109, duration_s: 80}
-      - {seed: 110, duration_s: 80}
-      - {seed: 111, duration_s: 80}
-      - {seed: 112, duration_s: 80}
+      - {seeds: [101, 172], duration_s: 80}
     val:
       - {seed: 801, duration_s: 180}
       - {seed: 802, duration_s: 180}

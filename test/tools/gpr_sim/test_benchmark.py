@@ -38,7 +38,7 @@ def test_every_validation_and_test_sequence_travels_at_least_60_m() -> None:
 
 def test_the_whole_benchmark_stays_small_enough_to_generate_quickly() -> None:
     total_s = sum(s.duration_s for s in load_benchmark().sequences)
-    assert total_s <= 10000.0  # about a minute to generate on one core
+    assert total_s <= 25000.0  # a few minutes to generate on one core
 
 
 def test_a_benchmark_sequence_gives_its_generator_config() -> None:
@@ -54,8 +54,8 @@ def _doc() -> dict:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d: d["sites"]["nsh_b"]["train"].__delitem__(slice(1, None)),
-         f"sites.nsh_b.train: {_doc()['sites']['nsh_b']['train'][0]['duration_s']:.0f} s, need >= 900 s"),
+        (lambda d: d["sites"]["nsh_b"].update(train=[{"seed": 101, "duration_s": 80}]),
+         "sites.nsh_b.train: 80 s, need >= 900 s"),
         (lambda d: d["sites"]["gates_g"]["test"].pop(), "sites.gates_g.test: 5 sequences"),
         (lambda d: d["sites"]["nsh_b"]["val"].pop(), "sites.nsh_b.val: 5 sequences"),
         (lambda d: d["sites"]["nsh_b"]["val"][0].update(seed=901), "seed 901 is used twice"),
@@ -63,7 +63,7 @@ def _doc() -> dict:
         (lambda d: d["sites"]["nsh_h"]["test"][1].update(duration_s=100), "sites.nsh_h.test seed 902: 100 s"),
         (lambda d: d["sites"]["nsh_h"]["test"][0].update(seed=101), "seed 101 is used twice"),
         (lambda d: d["sites"].update(moon=d["sites"]["nsh_b"]), "unknown site 'moon'"),
-        (lambda d: d["sites"]["nsh_b"]["train"][0].update(seed=-1), "sites.nsh_b.train[0]: seed must be"),
+        (lambda d: d["sites"]["nsh_b"]["train"][0].update(seeds=[-1, 3]), "sites.nsh_b.train[0]: seed must be"),
         (lambda d: d.update(version=2), "version: 1"),
         (lambda d: d["sites"]["nsh_b"]["train"].append({"seeds": [899, 901], "duration_s": 80}),
          "seed 901 is used twice"),

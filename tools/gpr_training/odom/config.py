@@ -50,7 +50,7 @@ class TrainConfig(Config):
 
     seed: int = param(0, "seed of initialisation, shuffling, augmentation and dropout", lo=0, hi=2**31 - 1)
     epochs: int = param(
-        12, "most passes over the training pairs (the learning rate decays over them: a short decay generalises "
+        8, "most passes over the training pairs (the learning rate decays over them: a short decay generalises "
         "better here than a long one)", unit="epochs", lo=1, hi=10000,
     )
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)
@@ -77,9 +77,10 @@ class TrainConfig(Config):
     patience: int = param(6, "stop after this many epochs without a better validation RMSE", unit="epochs",
                           lo=1, hi=1000)
     pairs_per_epoch: int = param(
-        4096, "training pairs cut afresh from the trace streams per epoch, at any trace offset and speed factor "
-        "(0, or sequences without a stream = one pass over the fixed pairs, k traces apart, as gpr_preproc cuts "
-        "them)", unit="pairs",
+        0, "0: an epoch is one pass over the fixed pairs, k traces apart, as gpr_preproc cuts them; N > 0: N "
+        "training pairs cut afresh from the trace streams per epoch, at any trace offset and speed factor (not "
+        "the default: interpolating between traces changes the noise along the track, and on validation the "
+        "fixed pairs of many subsurfaces read better, README 'Reading the radar')", unit="pairs",
         lo=0, hi=10_000_000,
     )
     speed_factor_min: float = param(

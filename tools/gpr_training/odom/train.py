@@ -7,13 +7,15 @@
   training (unseen pairs for HVS-Net's held_out labels). Without ``val_sequences`` those tails
   are the validation pairs instead (the old split: the same subsurface, so it is optimistic).
   Validation always uses the fixed pairs, k traces apart, as the node sees them.
-- Training pairs (``pairs_per_epoch`` > 0): cut afresh every batch from the training sequences'
+- Training pairs: by default (``pairs_per_epoch`` = 0) an epoch is one pass over the fixed pairs,
+  as gpr_preproc cuts them; many training subsurfaces keep the speed apart from the kind of ground.
+  With ``pairs_per_epoch`` > 0 they are cut afresh every batch from the training sequences'
   trace streams (`sample_pairs`, `gpr_training.odom.dataset.TraceStream.cut`) at any trace offset, not
   only every k traces, and resampled along the track by a speed factor drawn log-uniformly from
   [`speed_factor_min`, `speed_factor_max`] (label exact: the track distance between the
-  resampled window stamps). The factor decouples the speed from the subsurface: a network can
-  no longer read the speed from what kind of ground a sequence shows. Only the traces before a
-  sequence's held-out tail are cut from. ``pairs_per_epoch`` = 0: one pass over the fixed pairs.
+  resampled window stamps). The factor decouples the speed from the subsurface, but the
+  interpolation between traces also changes the noise along the track, which the fixed pairs at
+  test time do not have. Only the traces before a sequence's held-out tail are cut from.
 - Targets: the unsigned label distance (the network cannot see direction).
 - Augmentation: superposition (`superpose_prob`): the pair's block of k + W traces plus its own
   mirror image, i.e. ``prev + mirror(curr)`` and ``curr + mirror(prev)``. Echoes add linearly, the
