@@ -65,8 +65,10 @@ class TrainConfig(Config):
     lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
     val_sequences: int = param(
-        2, "whole sequences per site held out for validation (early stopping, variance model): the last ones "
-        "of each site in data order, at most all but one; 0 = validate on the val_fraction tails instead",
+        6, "whole sequences per site held out for validation (early stopping, the site scales, the variance model): "
+        "the last ones of each site in data order, at most all but one; 0 = validate on the val_fraction tails "
+        "instead. Each site's scale is fitted on them, and a subsurface moves a reader's scale by several per cent: "
+        "with 2 per site every nsh_b sequence of the validation split read 3-15 % long",
         unit="sequences", lo=0, hi=100,
     )
     val_fraction: float = param(
