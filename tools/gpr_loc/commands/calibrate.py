@@ -31,7 +31,7 @@ from pathlib import Path
 
 DEFAULT_DATA_DIR = Path("data/benchmark")
 SHIPPED_FROM = (
-    "The shipped defaults (0.03 each) are this command's figures with the shipped weights on the benchmark's "
+    "The shipped defaults (0.03 and 0.04) are this command's figures with the shipped weights on the benchmark's "
     "training split (`gpr-loc calibrate scale-priors`, no options), rounded to two decimals; a slow test "
     "(test/tools/gpr_loc/commands/test_calibrate.py) checks that they still round to them."
 )
