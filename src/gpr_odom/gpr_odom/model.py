@@ -245,6 +245,8 @@ class GprOdomNet(nn.Module):
     the block (B, 1, 128, 72) -> features (B, 64, 16, 9) -> mean and max over squared time (B, 64 x 2 x 9);
     head 1152 -> 64 -> 1. Parameters: 98,493 learned, ~9.8 M multiply-adds per pair.
 
+    With ``cfg.dip_spectrum`` (paper only, not shipped) the head also gets `DipSpectrum` of the pair's block.
+
     Paper internals for the defaults (R 201, W 64, depth_pool 4, channels 8-16-32-64): pooled windows
     (B, 1, 50, 64) -> features (B, 64, 6, 8); dissimilarity pooled over traces into 4 depth
     bins (B, 256); similarity: cosine per channel over the 6 x 8 map (B, 64); head 320 -> 64 -> 1.
