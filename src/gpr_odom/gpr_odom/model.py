@@ -168,8 +168,7 @@ class DipSpectrum(nn.Module):
         self.n_features = pool.shape[1]
 
     def forward(self, block: torch.Tensor) -> torch.Tensor:
-        x = block[:, self.r0 : self.r1]
-        x = (x - x.mean(dim=-1, keepdim=True)) * self.taper
+        x = remove_mean_trace(block[:, self.r0 : self.r1]) * self.taper
         spec = torch.fft.fft(torch.fft.fft(x, n=self.n_t, dim=1)[:, self.f0 : self.f1], n=self.n_x, dim=2)
         power = spec.real.square() + spec.imag.square()  # (B, F, n_x)
         half = self.n_x // 2
