@@ -58,9 +58,8 @@ def point_reflector_block(
     wave_speed_mpns: float = 0.104,
 ) -> np.ndarray:
     """``(201, n_traces)``: point reflectors at 0.1-0.6 m depth passed at ``delta_m`` per trace in ground of
-    ``wave_speed_mpns``, as the
-    generator renders them (Ricker echoes at two-way times 2 sqrt(d^2 + x^2 + (sep/2)^2) / v, beam pattern,
-    spherical spreading), plus white noise relative to the strongest echo."""
+    ``wave_speed_mpns``, as the generator renders them (Ricker echoes at two-way times 2 sqrt(d^2 + x^2 +
+    (sep/2)^2) / v, beam pattern, spherical spreading), plus white noise relative to the strongest echo."""
     x = np.arange(n_traces) * delta_m
     t_ns = np.arange(201) * 0.2
     img = np.zeros((201, n_traces))
