@@ -101,7 +101,7 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
                    help="stop training after S seconds, keeping the best epoch "
                         f"(default {d.time_budget_s:g})")
     p.add_argument("--threads", type=int, default=d.num_threads,
-                   help=f"CPU threads (default {d.num_threads})")
+                   help=f"CPU threads of torch, and processes that preprocess the sequences (default {d.num_threads})")
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default=d.device,
                    help="auto: cuda when present, else cpu (default auto)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -166,7 +166,8 @@ def _main_odom(args: argparse.Namespace) -> int:
     else:
         folders, seeds = _benchmark_folders(args)
     t_data = time.monotonic()
-    pairs = load_pairs(folders, labels=lcfg, progress=not args.no_progress, preproc_overrides=overrides)
+    pairs = load_pairs(folders, labels=lcfg, progress=not args.no_progress, preproc_overrides=overrides,
+                       workers=args.threads)
     val_names = validation_sequences([sp.name for sp in pairs], [sp.site for sp in pairs], tcfg.val_sequences)
     ts = assemble(pairs, sites=mcfg.sites, val_fraction=tcfg.val_fraction, window_traces=pcfg.window_traces,
                   pair_step_traces=pcfg.pair_step_traces, val_sequences=val_names or None)

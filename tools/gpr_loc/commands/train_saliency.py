@@ -114,6 +114,10 @@ def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--epochs", type=int, default=d.epochs, help=f"most epochs per variant (default {d.epochs})"
     )
+    p.add_argument(
+        "--pairs-per-epoch", type=int, default=d.pairs_per_epoch, metavar="N",
+        help=f"training pairs drawn afresh for each epoch (0: all of them; default {d.pairs_per_epoch})",
+    )
     p.add_argument("--seed", type=int, default=d.seed, help=f"training seed (default {d.seed})")
     p.add_argument(
         "--time-budget",
@@ -127,10 +131,11 @@ def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=d.odom_time_budget_s,
         metavar="S",
-        help=f"crossfit: training time of each fold's odometry model (default {d.odom_time_budget_s:g} s)",
+        help=f"crossfit: safety cap on each fold's odometry training (default {d.odom_time_budget_s:g} s)",
     )
     p.add_argument(
-        "--threads", type=int, default=d.num_threads, help=f"CPU threads (default {d.num_threads})"
+        "--threads", type=int, default=d.num_threads,
+        help=f"CPU threads of torch, and processes that preprocess the sequences (default {d.num_threads})",
     )
     p.add_argument(
         "--device",
@@ -266,6 +271,7 @@ def _train(args: argparse.Namespace) -> int:
         labels=args.labels,
         seed=args.seed,
         epochs=args.epochs,
+        pairs_per_epoch=args.pairs_per_epoch,
         time_budget_s=args.time_budget,
         odom_time_budget_s=args.odom_time_budget,
         num_threads=args.threads,
@@ -279,7 +285,9 @@ def _train(args: argparse.Namespace) -> int:
     from gpr_loc.commands.train import preproc_overrides
 
     folders, seeds = split_folders(args, "train")
-    pairs = load_pairs(folders, progress=progress, preproc_overrides=preproc_overrides(args.params))
+    pairs = load_pairs(
+        folders, progress=progress, preproc_overrides=preproc_overrides(args.params), workers=args.threads
+    )
     t_pairs = time.monotonic()
     print(f"{len(folders)} sequences, {sum(len(sp) for sp in pairs)} pairs built in {t_pairs - t0:.0f} s")
     cached = (

@@ -50,7 +50,7 @@ class TrainConfig(Config):
 
     seed: int = param(0, "seed of initialisation, shuffling, augmentation and dropout", lo=0, hi=2**31 - 1)
     epochs: int = param(
-        8, "most passes over the training pairs (the learning rate decays over them: a short decay generalises "
+        6, "most passes over the training pairs (the learning rate decays over them: a short decay generalises "
         "better here than a long one)", unit="epochs", lo=1, hi=10000,
     )
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)

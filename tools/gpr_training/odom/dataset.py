@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -423,28 +424,43 @@ def find_sequence_folders(paths: Iterable[Path | str]) -> list[Path]:
     return out
 
 
-def load_pairs(
-    folders: Sequence[Path | str], *, preproc=None, labels: LabelConfig | None = None, progress: bool = False,
-    preproc_overrides: Mapping[str, object] | None = None,
-) -> list[SequencePairs]:
-    """`pairs_from_sequence` for every folder (read with `bag_convert.csv_io.read_sequence`).
-
-    ``preproc_overrides`` (field -> value) change the site's preprocessing preset of each sequence
-    (``PreprocConfig.for_site(site, **overrides)``); ``preproc`` (one config for all) is the alternative.
-    """
+def _sequence_pairs(folder: Path, preproc, labels: LabelConfig | None, overrides: dict | None) -> SequencePairs:
+    """`pairs_from_sequence` of one folder (module level, so that worker processes can run it)."""
     from bag_convert.csv_io import read_sequence
     from gpr_preproc.config import PreprocConfig
 
-    items = list(folders)
-    if progress:
-        from tqdm import tqdm
+    seq = read_sequence(folder)
+    cfg = PreprocConfig.for_site(seq.site, **overrides) if overrides else preproc
+    return pairs_from_sequence(seq, preproc=cfg, labels=labels)
 
-        items = tqdm(items, desc="pairs", unit="seq", leave=False)
-    out = []
-    for f in items:
-        seq = read_sequence(Path(f))
-        cfg = preproc
-        if preproc_overrides:
-            cfg = PreprocConfig.for_site(seq.site, **dict(preproc_overrides))
-        out.append(pairs_from_sequence(seq, preproc=cfg, labels=labels))
-    return out
+
+def load_pairs(
+    folders: Sequence[Path | str], *, preproc=None, labels: LabelConfig | None = None, progress: bool = False,
+    preproc_overrides: Mapping[str, object] | None = None, workers: int = 1,
+) -> list[SequencePairs]:
+    """`pairs_from_sequence` for every folder (read with `bag_convert.csv_io.read_sequence`), in order.
+
+    ``preproc_overrides`` (field -> value) change the site's preprocessing preset of each sequence
+    (``PreprocConfig.for_site(site, **overrides)``); ``preproc`` (one config for all) is the alternative.
+    ``workers`` > 1 preprocesses that many sequences at once, each in its own process.
+    """
+    items = [Path(f) for f in folders]
+    overrides = dict(preproc_overrides) if preproc_overrides else None
+    job = partial(_sequence_pairs, preproc=preproc, labels=labels, overrides=overrides)
+    if workers > 1 and len(items) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        # spawn: a forked child of a process whose torch threads have started can hang
+        pool = ProcessPoolExecutor(min(workers, len(items)), mp_context=multiprocessing.get_context("spawn"))
+        with pool:
+            return list(_progress(pool.map(job, items), progress, len(items)))
+    return [job(f) for f in _progress(items, progress, len(items))]
+
+
+def _progress(it: Iterable, show: bool, total: int) -> Iterable:
+    if not show:
+        return it
+    from tqdm import tqdm
+
+    return tqdm(it, desc="pairs", unit="seq", leave=False, total=total)

@@ -67,11 +67,20 @@ class SaliencyTrainConfig(Config):
         choices=("crossfit", "held_out"),
     )
     epochs: int = param(
-        6,
-        "passes over the training pairs, the same for every variant (the run is reproducible by seed)",
+        4,
+        "epochs of pairs_per_epoch pairs each, the same for every variant (the run is reproducible by seed)",
         unit="epochs",
         lo=1,
         hi=10000,
+    )
+    pairs_per_epoch: int = param(
+        8000,
+        "training pairs drawn afresh (without replacement) for each epoch; 0 = every training pair. "
+        "Consecutive pairs of a sequence share most of their traces, so a draw of a fraction of them sees "
+        "nearly every stretch of ground",
+        unit="pairs",
+        lo=0,
+        hi=10_000_000,
     )
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=2, hi=4096)
     lr: float = param(3e-3, "AdamW learning rate (cosine decay to 5 % over the epochs)", lo=1e-6, hi=1.0)
@@ -119,8 +128,9 @@ class SaliencyTrainConfig(Config):
         hi=1e6,
     )
     odom_time_budget_s: float = param(
-        120.0,
-        "crossfit: training time of each fold's odometry model (gpr_odom's training loop)",
+        600.0,
+        "crossfit: safety cap on the training time of each fold's odometry model, which runs gpr_odom's "
+        "training loop for its default epochs (a cap that cuts it makes the labels depend on the machine's speed)",
         unit="s",
         lo=1.0,
         hi=1e6,

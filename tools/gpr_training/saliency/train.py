@@ -400,7 +400,7 @@ def train_hvsnet(
                   log_path=log_path, on_epoch=on_epoch, progress=progress, desc=f"train {mcfg.variant}") as run:
         for epoch in range(tcfg.epochs):
             model.train()
-            order = rng.permutation(train_idx)
+            order = rng.permutation(train_idx)[: tcfg.pairs_per_epoch or None]
             losses = []
             for i in range(0, order.size, tcfg.batch_size):
                 b = order[i : i + tcfg.batch_size]
@@ -425,6 +425,7 @@ def train_hvsnet(
             val_scores = predict_scores(model, data, val_idx, device=device)
             row = {
                 "epoch": epoch + 1,
+                "train_pairs": int(order.size),
                 "train_loss": float(np.mean(losses)) if losses else float("nan"),
                 "val_loss": weighted_bce(val_scores, data.salient[val_idx], pos_weight=pos_weight),
                 "val_auc": roc_auc(val_scores, data.salient[val_idx]),

@@ -10,6 +10,7 @@ from gpr_training.odom.config import LabelConfig
 from gpr_training.odom.dataset import (
     find_sequence_folders,
     label_intervals,
+    load_pairs,
     normalise_window,
     pairs_from_sequence,
     smooth_track,
@@ -100,6 +101,22 @@ def test_a_sequence_gives_make_pairs_windows_normalised_and_shared_between_neigh
     assert ok.mean() > 0.8
     true = x_of_t(sp.t_curr_ns[ok]) - x_of_t(sp.t_prev_ns[ok])
     np.testing.assert_allclose(sp.labels.dist_m[ok], true, atol=2e-3)
+
+
+def test_pairs_loaded_by_worker_processes_are_those_of_one_process_in_folder_order(make_run, tmp_path):
+    from bag_convert.csv_io import write_sequence
+
+    folders = []
+    for seed, site in ((1, "nsh_h"), (2, "gates_g"), (3, "nsh_b")):
+        seq, _ = make_run(duration_s=8.0, seed=seed, site=site)
+        folders.append(write_sequence(seq, tmp_path / str(seed)))
+    one = load_pairs(folders)
+    two = load_pairs(folders, workers=2)
+    assert [sp.site for sp in two] == ["nsh_h", "gates_g", "nsh_b"]
+    for a, b in zip(one, two, strict=True):
+        assert a.name == b.name and len(a) == len(b) > 0
+        np.testing.assert_array_equal(a.windows, b.windows)
+        np.testing.assert_array_equal(a.labels.dist_m, b.labels.dist_m)
 
 
 def test_normalised_windows_have_unit_rms_and_a_zero_window_stays_zero():

@@ -187,6 +187,19 @@ def test_a_short_run_logs_every_epoch_keeps_the_best_and_is_reproducible(tmp_pat
         torch.testing.assert_close(v, b.model.state_dict()[k])
 
 
+def test_each_epoch_trains_on_pairs_per_epoch_pairs_drawn_afresh_or_on_all_of_them():
+    small_cfg = HvsModelConfig(rows=ROWS, window_traces=COLS, depth_pool=2, trace_pool=1, kernel=3,
+                               branch_channels=(4, 4), fusion_channels=8, fc_hidden=8, dropout=0.0)
+    pairs = labelled_pairs()
+    data = build_set(pairs, estimates_from_structure(pairs), label_cfg=SaliencyLabelConfig(max_error_m=0.02))
+    n_train = int((~data.is_val).sum())
+    assert n_train > 24
+    for per_epoch, want in ((24, 24), (0, n_train)):
+        tcfg = SaliencyTrainConfig(epochs=2, pairs_per_epoch=per_epoch, batch_size=16, patience=10, num_threads=1)
+        run = train_hvsnet(data, model_cfg=small_cfg, train_cfg=tcfg, progress=False)
+        assert [r["train_pairs"] for r in run.history] == [want, want]
+
+
 def test_the_threshold_drops_the_pairs_with_large_errors_when_enough_pairs_remain():
     scores = np.array([0.9, 0.8, 0.7, 0.6, 0.3, 0.2, 0.95, 0.85, 0.1, 0.05])
     error = np.array([0.01, -0.01, 0.01, -0.01, 0.2, -0.2, 0.01, -0.01, 0.3, 0.3])
