@@ -118,6 +118,11 @@ def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
         "--pairs-per-epoch", type=int, default=d.pairs_per_epoch, metavar="N",
         help=f"training pairs drawn afresh for each epoch (0: all of them; default {d.pairs_per_epoch})",
     )
+    p.add_argument(
+        "--val-sequences", type=int, default=d.val_sequences_per_site, metavar="N",
+        help="the last N training sequences of every site held out for early stopping and the decision threshold "
+        f"(default {d.val_sequences_per_site})",
+    )
     p.add_argument("--seed", type=int, default=d.seed, help=f"training seed (default {d.seed})")
     p.add_argument(
         "--time-budget",
@@ -125,6 +130,10 @@ def add_saliency_arguments(p: argparse.ArgumentParser) -> None:
         default=d.time_budget_s,
         metavar="S",
         help=f"training time per variant (default {d.time_budget_s:g} s)",
+    )
+    p.add_argument(
+        "--odom-epochs", type=int, default=d.odom_epochs,
+        help=f"crossfit: epochs of each fold's odometry model (default {d.odom_epochs})",
     )
     p.add_argument(
         "--odom-time-budget",
@@ -272,7 +281,9 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         epochs=args.epochs,
         pairs_per_epoch=args.pairs_per_epoch,
+        val_sequences_per_site=args.val_sequences,
         time_budget_s=args.time_budget,
+        odom_epochs=args.odom_epochs,
         odom_time_budget_s=args.odom_time_budget,
         num_threads=args.threads,
         device=args.device,
@@ -300,6 +311,7 @@ def _train(args: argparse.Namespace) -> int:
         print(f"odometry estimates from {args.estimates}")
     elif tcfg.labels == "crossfit":
         odom_tcfg = OdomTrainConfig(
+            epochs=tcfg.odom_epochs,
             time_budget_s=tcfg.odom_time_budget_s,
             num_threads=tcfg.num_threads,
             device=tcfg.device,

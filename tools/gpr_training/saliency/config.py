@@ -86,7 +86,7 @@ class SaliencyTrainConfig(Config):
     lr: float = param(3e-3, "AdamW learning rate (cosine decay to 5 % over the epochs)", lo=1e-6, hi=1.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
     val_sequences_per_site: int = param(
-        1,
+        3,
         "the last (by name, i.e. by seed) sequences of every site held out for validation (early stopping, "
         "decision threshold)",
         unit="sequences",
@@ -127,10 +127,18 @@ class SaliencyTrainConfig(Config):
         lo=1.0,
         hi=1e6,
     )
+    odom_epochs: int = param(
+        4,
+        "crossfit: epochs of each fold's odometry model (gpr_odom's training loop and recipe otherwise; the "
+        "shipped model's best epoch is usually the 3rd to 5th)",
+        unit="epochs",
+        lo=1,
+        hi=10000,
+    )
     odom_time_budget_s: float = param(
         600.0,
-        "crossfit: safety cap on the training time of each fold's odometry model, which runs gpr_odom's "
-        "training loop for its default epochs (a cap that cuts it makes the labels depend on the machine's speed)",
+        "crossfit: safety cap on the training time of each fold's odometry model, which runs odom_epochs "
+        "epochs (a cap that cuts them short makes the labels depend on the machine's speed)",
         unit="s",
         lo=1.0,
         hi=1e6,
