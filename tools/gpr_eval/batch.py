@@ -9,18 +9,13 @@ Results come back in the order of the folders.
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
-import sys
 import time
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TypeVar
 
 from gpr_eval.config import MODES
 from gpr_eval.pipeline import ModelPaths, PipelineConfig, SequenceResult, evaluate_prepared, prepare_sequence
-
-T = TypeVar("T")
+from gpr_training.jobs import run_jobs
 
 
 def evaluate_job(
@@ -56,39 +51,6 @@ def evaluate_folders(
     folders = [Path(f) for f in folders]
     return run_jobs(evaluate_job, [(f, config, paths, modes, plot_dir) for f in folders],
                     names=[f.name for f in folders], jobs=jobs, progress=progress, desc="sequences")
-
-
-def run_jobs(fn: Callable[..., T], args: Sequence[tuple], *, names: Sequence[str], jobs: int = 1,
-             progress: bool = True, desc: str = "sequences") -> list[T]:
-    """``fn(*a)`` for every tuple of ``args``, ``jobs`` at a time in spawned processes (``fn`` must be a module-level
-    function), with a progress bar named ``desc``; the results in the order of ``args``."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(args), desc=desc, unit="seq", disable=not progress, file=sys.stderr)
-    results: list[T | None] = [None] * len(args)
-    try:
-        if jobs <= 1 or len(args) <= 1:
-            for i, a in enumerate(args):
-                bar.set_postfix_str(names[i], refresh=True)
-                results[i] = fn(*a)
-                bar.update()
-        else:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(args)), mp_context=ctx) as pool:
-                futures = {pool.submit(fn, *a): i for i, a in enumerate(args)}
-                try:
-                    for future in as_completed(futures):
-                        i = futures[future]
-                        results[i] = future.result()
-                        bar.set_postfix_str(names[i], refresh=False)
-                        bar.update()
-                except BaseException:
-                    for future in futures:
-                        future.cancel()
-                    raise
-    finally:
-        bar.close()
-    return [r for r in results if r is not None]
 
 
 def run_seconds(results: Sequence[SequenceResult]) -> tuple[float, float, dict[str, float]]:

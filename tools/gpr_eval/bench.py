@@ -67,8 +67,8 @@ def mode_benchmark(
 ) -> dict[str, dict[str, Any]]:
     """Per mode of `MODES`: `speed_figures` of its pipeline over ``folders`` on ``jobs`` workers (wall time from
     the first worker's start to the last result, so process start-up counts)."""
-    from gpr_eval.batch import run_jobs
     from gpr_eval.config import MODES
+    from gpr_training.jobs import run_jobs
 
     lean = config.eval.replace(references=False, model_based_reader=False)
     config = dataclasses.replace(config, eval=lean)

@@ -119,8 +119,8 @@ def _benchmark_folders(args: argparse.Namespace) -> list[Path]:
 
 def _sweep(args: argparse.Namespace, folders: list[Path], config, paths) -> list[dict]:  # noqa: ANN001
     """The wheel sweep over the benchmark split's sequences (`gpr_eval.sweep`)."""
-    from gpr_eval.batch import run_jobs
     from gpr_eval.sweep import sweep_job, sweep_table
+    from gpr_training.jobs import run_jobs
 
     cfgs = [entry.config() for entry in split_entries(args)]
     rows = run_jobs(sweep_job, [(f, c, config, paths) for f, c in zip(folders, cfgs, strict=True)],

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -442,25 +441,11 @@ def load_pairs(
 
     ``preproc_overrides`` (field -> value) change the site's preprocessing preset of each sequence
     (``PreprocConfig.for_site(site, **overrides)``); ``preproc`` (one config for all) is the alternative.
-    ``workers`` > 1 preprocesses that many sequences at once, each in its own process.
+    ``workers`` > 1 preprocesses that many sequences at once, each in its own process (`gpr_training.jobs`).
     """
+    from gpr_training.jobs import run_jobs
+
     items = [Path(f) for f in folders]
     overrides = dict(preproc_overrides) if preproc_overrides else None
-    job = partial(_sequence_pairs, preproc=preproc, labels=labels, overrides=overrides)
-    if workers > 1 and len(items) > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        # spawn: a forked child of a process whose torch threads have started can hang
-        pool = ProcessPoolExecutor(min(workers, len(items)), mp_context=multiprocessing.get_context("spawn"))
-        with pool:
-            return list(_progress(pool.map(job, items), progress, len(items)))
-    return [job(f) for f in _progress(items, progress, len(items))]
-
-
-def _progress(it: Iterable, show: bool, total: int) -> Iterable:
-    if not show:
-        return it
-    from tqdm import tqdm
-
-    return tqdm(it, desc="pairs", unit="seq", leave=False, total=total)
+    return run_jobs(_sequence_pairs, [(f, preproc, labels, overrides) for f in items], names=[f.name for f in items],
+                    jobs=workers, progress=progress, desc="pairs")
