@@ -32,39 +32,22 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from gpr_sim.truth import Truth
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
 STANDING_M = 0.01
 
 
-def pair_snr(truth: dict, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray, half_window: int) -> np.ndarray:
-    """Matched-filter SNR (N,) of the reflector echoes of the pairs whose window stamps are ``t_prev_ns``,
-    ``t_curr_ns`` (N,): the noise-free reflector energy of the traces from half a window before the first
-    stamp to half a window after the second, over the white noise's variance per sample."""
-    t = truth["trace_t_ns"]
-    energy = truth["trace_reflector_energy"] / float(truth["noise_sigma_counts"]) ** 2
-    lo = np.clip(np.searchsorted(t, t_prev_ns) - half_window, 0, t.size)
-    hi = np.clip(np.searchsorted(t, t_curr_ns) + half_window, 0, t.size)
-    csum = np.concatenate([[0.0], np.cumsum(energy)])
-    return csum[hi] - csum[lo]
-
-
-def block_mean_m(truth: dict, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray, half_window: int) -> np.ndarray:
-    """The pair's displacement (N,) [m] if the cart kept, between the window stamps, the mean speed it had over
-    the pair's whole block (half a window before the first stamp to half a window after the second)."""
-    t, s = truth["trace_t_ns"], truth["trace_abs_dist_m"]
-    ip, ic = np.searchsorted(t, t_prev_ns), np.searchsorted(t, t_curr_ns)
-    lo, hi = np.clip(ip - half_window, 0, t.size - 1), np.clip(ic + half_window, 0, t.size - 1)
-    return (s[hi] - s[lo]) / np.maximum(hi - lo, 1) * (ic - ip)
-
-
-def wave_speed_bias(truth: dict, site_speed_mpns: float) -> float:
+def wave_speed_bias(truth: Truth, site_speed_mpns: float) -> float:
     """The scale bias of a reader that converts with ``site_speed_mpns`` over one sequence (the distance-weighted
     mean of site speed / local speed, less 1)."""
-    d = np.abs(np.diff(truth["trace_abs_dist_m"]))
-    v = truth["trace_wave_speed_mpns"][1:]
+    d = np.abs(np.diff(truth.trace_abs_dist_m))
+    v = truth.trace_wave_speed_mpns[1:]
     return float(np.sum(d * site_speed_mpns / v) / max(float(np.sum(d)), 1e-12) - 1.0)
 
 
@@ -73,19 +56,21 @@ def _say(line: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from gpr_eval.ideal import EMPTY_SNR, block_mean_m, pair_snr
+
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--split", choices=("val", "test"), default="val", help="benchmark split (default val)")
     parser.add_argument("--weights", type=Path, default=None, help="GPR-OdomNet weights (default: the shipped)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"),
                         help="benchmark sequences, generated there when missing (default data/benchmark)")
-    parser.add_argument("--empty-snr", type=float, default=1.0, help="matched-filter SNR of a pair's reflector "
-                        "echoes below which it counts as empty (default 1)")
+    parser.add_argument("--empty-snr", type=float, default=EMPTY_SNR, help="matched-filter SNR of a pair's "
+                        f"reflector echoes below which it counts as empty (default {EMPTY_SNR:g})")
     args = parser.parse_args(argv)
 
     from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS
     from gpr_odom.inference import OdomEstimator
     from gpr_sim.benchmark import ensure_folders, load_benchmark
-    from gpr_sim.truth import truth_path
+    from gpr_sim.truth import load_truth
     from gpr_training.odom.dataset import load_pairs
 
     rows: dict[str, list[np.ndarray]] = {}
@@ -94,8 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     for entry, folder in zip(entries, ensure_folders(entries, args.data_dir, say=_say), strict=True):
         sp, = load_pairs([folder])
         ok = sp.labels.valid
-        with np.load(truth_path(folder)) as z:
-            z = dict(z)
+        z = load_truth(folder)
         snr = pair_snr(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
         mean_m = block_mean_m(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
         est = OdomEstimator.from_file(args.weights, site=entry.site)

@@ -10,7 +10,10 @@ Then, per graph variant (``NAME:field=value,...`` over `FusionConfig`), it runs 
 continuous fusion with every oracle (``EvalConfig.gpr_source: oracle``: each pair's total-station
 label times ``1 + bias`` plus white noise of std ``noise``, reported with that variance, or with
 ``--oracle-variance calibrated`` with its bias in the variance too: `gpr_eval.pairs.oracle_pairs`), plus
-continuous and intermittent fusion with the network's distances. Two reference rows bound the
+continuous and intermittent fusion with the network's distances and with the best reader of a pair's
+(``EvalConfig.gpr_source: ideal``, `gpr_eval.ideal`: each pair's block's mean speed where its echoes are
+over the noise, reported with its own mean squared error: what any pair reader could gain, ``--no-ideal``
+skips it). Two reference rows bound the
 wheel's share of the drift: IMU+WE with the wheel's (hidden, synthetic) radius error removed, and
 with the wheel reading the true forward speed.
 Prints Weighted-ATE per site and overall and writes every number to ``--out``.
@@ -118,6 +121,7 @@ def main(argv: list[str] | None = None) -> None:
                         "(default claimed)")
     parser.add_argument("--no-network", action="store_true", help="skip the network rows")
     parser.add_argument("--no-reference", action="store_true", help="skip the wheel-corrected reference rows")
+    parser.add_argument("--no-ideal", action="store_true", help="skip the rows of the best reader of a pair")
     parser.add_argument("--split", choices=("val", "test"), default="test", help="benchmark split (default test)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"))
     parser.add_argument("--cache", type=Path, default=Path("/tmp/gpr_oracle_prepared.pkl"))
@@ -152,6 +156,10 @@ def main(argv: list[str] | None = None) -> None:
         if not args.no_network:
             for mode in ("continuous", "intermittent"):
                 row(graph, "network", mode, _run(prepared, base, mode))
+        if not args.no_ideal:
+            ideal = PipelineConfig(eval=EvalConfig(gpr_source="ideal"), fusion=fusion)
+            for mode in ("continuous", "intermittent"):
+                row(graph, "ideal", mode, _run(prepared, ideal, mode))
         for variance in args.oracle_variance:
             for bias in args.biases:
                 for noise in args.noises:

@@ -48,5 +48,5 @@ def test_its_help_names_the_oracle_grid_and_the_graph_variants(run_analysis):
     result = run_analysis("gpr_oracle", "--help")
     assert result.returncode == 0, result.stderr
     for option in ("--biases", "--noises", "--graph NAME:FIELD=VALUE,...", "--split {val,test}", "--data-dir",
-                   "--oracle-variance {claimed,calibrated}"):
+                   "--oracle-variance {claimed,calibrated}", "--no-ideal"):
         assert option in result.stdout

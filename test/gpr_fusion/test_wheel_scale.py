@@ -94,3 +94,39 @@ def test_a_gpr_speed_stamped_at_one_instant_is_compared_with_the_wheel_speed_int
     assert f.add_gpr(T0_NS + 250_000_000, T0_NS + 250_000_000, 0.45 * 1.02, 0.01**2)
     p0, h = 0.05**2, 0.45
     assert f.scale == pytest.approx(1.0 + p0 * h / (h * h * p0 + 0.01**2) * (0.45 * 1.02 - 0.45))
+
+
+def _block_mean_speed(t_s: np.ndarray, v_mps: np.ndarray, t_mid_s: float, half_span_s: float) -> float:
+    inside = np.abs(t_s - t_mid_s) <= half_span_s
+    return float(np.mean(v_mps[inside]))
+
+
+@pytest.mark.parametrize(("pad_s", "reads_the_scale"), [(1.6, True), (0.0, False)])
+def test_a_gpr_speed_read_from_a_whole_block_is_compared_with_the_wheel_over_that_block(pad_s, reads_the_scale):
+    # The cart speeds up and slows down (period 8 s); the wheel reads 1 / 1.03 of the true speed. GPR reads
+    # each pair exactly at its 3.6 s block's mean speed: its 0.4 s interval plus 1.6 s of traces each side.
+    t_s = np.arange(0.0, 400.0, 0.02)
+    v_true = 0.6 + 0.4 * np.sin(2 * np.pi * t_s / 8.0)
+    f = _filter(history_s=10.0, window_pad_s=pad_s, min_speed_mps=0.0)
+    step = 20  # a GPR speed every 0.4 s
+    for j, (t, v) in enumerate(zip(t_s, v_true, strict=True)):
+        f.add_wheel(T0_NS + int(round(t * 1e9)), v / 1.03)
+        mid = t - 2.0  # the newest pair whose block has been driven
+        if j % step == 0 and mid > 2.0:
+            t0, t1 = T0_NS + int(round((mid - 0.2) * 1e9)), T0_NS + int(round((mid + 0.2) * 1e9))
+            assert f.add_gpr(t0, t1, _block_mean_speed(t_s, v_true, mid, 1.8), 0.05**2)
+    assert (abs(f.scale - 1.03) < 0.003) is reads_the_scale
+    if not reads_the_scale:  # the smoothed speed regressed on the unsmoothed one: the scale reads low
+        assert f.scale < 1.03 - 0.01
+
+
+def test_a_gpr_speed_that_arrives_before_the_wheel_has_covered_its_block_waits_for_it():
+    f = _filter(window_pad_s=1.6)
+    _wheel(f, 0.5, seconds=3.0)
+    assert not f.add_gpr(T0_NS + 2 * S_NS, T0_NS + 2 * S_NS + 400_000_000, 0.52, 0.01**2)  # its block: 0.4-4.0 s
+    assert (f.pending, f.used, f.scale) == (1, 0, 1.0)
+    for j in range(151, 201):  # the wheel goes on to 4.0 s
+        f.add_wheel(T0_NS + j * S_NS // 50, 0.5)
+    assert (f.pending, f.used) == (0, 1)
+    p0, h = 0.05**2, 0.5
+    assert f.scale == pytest.approx(1.0 + p0 * h / (h * h * p0 + 0.01**2) * 0.02)

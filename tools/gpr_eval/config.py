@@ -30,7 +30,7 @@ distance (``oracle_gpr``), and IMU+WE with the wheel reading the true forward sp
 generated sequences only: it needs the truth sidecar)."""
 GPR_FUSED_MODES = ("continuous", "intermittent", "oracle_gpr")
 GATE_VARIANTS = ("hvs", "hv", "hs", "vs")
-GPR_SOURCES = ("network", "oracle")
+GPR_SOURCES = ("network", "oracle", "ideal")
 ORACLE_VARIANCES = ("claimed", "calibrated")
 
 
@@ -90,7 +90,9 @@ class EvalConfig(Config):
     gpr_source: str = param(
         "network", "distances fused in the GPR modes: GPR-OdomNet's, or (analysis only) an oracle made from each "
         "pair's total-station label: |label| (1 + oracle_bias) + white noise of std oracle_noise_m, reported "
-        "with variance max(oracle_noise_m, 1 mm)^2 (`gpr_eval.pairs.oracle_pairs`)", choices=GPR_SOURCES,
+        "with variance max(oracle_noise_m, 1 mm)^2 (`gpr_eval.pairs.oracle_pairs`); or the best reader of a pair, "
+        "each pair's block's mean speed where its echoes are over the noise (`gpr_eval.ideal`; generated sequences "
+        "only)", choices=GPR_SOURCES,
     )
     oracle_bias: float = param(0.0, "oracle only: multiplicative scale bias of the distances (0.03: 3 % long)",
                                lo=-0.5, hi=0.5)

@@ -225,6 +225,8 @@ gpr_fusion:
     wheel_scale_gate_sigmas: 3.0
     # wheel speeds kept to compare with late GPR windows [s]; range 0.1..600.0; default 10.0
     wheel_scale_history_s: 10.0
+    # a GPR speed is compared with the wheel's mean speed from this long before its window's start to this long after its end: the span of traces its pair was read from (half a B-scan window, 32 traces at 20 Hz; see wheel_scale.py) [s]; range 0.0..60.0; default 1.6
+    wheel_scale_window_pad_s: 1.6
     # at a standstill (every wheel reading of a keyframe interval at or below still_speed_mps) the interval's mean gyro measures the gyro bias (zero angular-rate update); default true
     stationary_gyro_bias: true
     # no stationary update when the mean gyro differs from the current bias by more than this (turning in place) [rad/s]; range 0.0..10.0; default 0.02

@@ -174,6 +174,11 @@ class FusionConfig(Config):
     wheel_scale_history_s: float = param(
         10.0, "wheel speeds kept to compare with late GPR windows", unit="s", lo=0.1, hi=600.0
     )
+    wheel_scale_window_pad_s: float = param(
+        1.6, "a GPR speed is compared with the wheel's mean speed from this long before its window's start to this "
+        "long after its end: the span of traces its pair was read from (half a B-scan window, 32 traces at "
+        "20 Hz; see wheel_scale.py)", unit="s", lo=0.0, hi=60.0,
+    )
     stationary_gyro_bias: bool = param(
         True, "at a standstill (every wheel reading of a keyframe interval at or below still_speed_mps) the "
         "interval's mean gyro measures the gyro bias (zero angular-rate update)",
@@ -266,6 +271,12 @@ class FusionConfig(Config):
             raise ConfigError(
                 f"{self.component}: init_max_imu_samples ({self.init_max_imu_samples}) must be at least "
                 f"init_imu_samples ({self.init_imu_samples})"
+            )
+        if self.wheel_scale_history_s <= 2.0 * self.wheel_scale_window_pad_s:
+            raise ConfigError(
+                f"{self.component}: wheel_scale_history_s ({self.wheel_scale_history_s}) must exceed twice "
+                f"wheel_scale_window_pad_s ({self.wheel_scale_window_pad_s}): the wheel speeds a GPR speed is "
+                "compared with must still be there when it arrives"
             )
         if self.max_keyframe_gap_s + self.marginalize_block_s >= self.smoother_lag_s:
             raise ConfigError(

@@ -73,6 +73,7 @@ class FusionEstimator:
             prior_sigma=c.wheel_scale_prior_sigma, random_walk=c.wheel_scale_random_walk,
             history_s=c.wheel_scale_history_s, min_speed_mps=c.wheel_scale_min_speed_mps,
             gate_sigmas=c.wheel_scale_gate_sigmas, gpr_bias_sigma=c.wheel_scale_gpr_bias_sigma,
+            window_pad_s=c.wheel_scale_window_pad_s,
         )
         self._continuity = ContinuousPose(c.odom_max_correction_mps, c.odom_max_correction_radps)
         self._mount = Mounting(c.imu_mount_rpy_rad, c.imu_mount_xyz_m, c.gpr_antenna_xyz_m)

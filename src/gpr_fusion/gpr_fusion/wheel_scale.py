@@ -8,7 +8,13 @@ mean speed over the same window (at its instant, for a GPR speed stamped at one)
 
     v_gpr = (s + b) * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
 
-and the graph's wheel factors use s * v_wheel. ``b`` is GPR's own scale error, shared by all its
+and the graph's wheel factors use s * v_wheel. A GPR reader sees the motion over its pair's whole block
+of traces, half a B-scan window beyond each end of the pair's interval, so its speed is that block's
+mean: ``v_wheel`` is averaged over the same span (`window_pad_s` before the window's start and after its
+end). Compared with the wheel over the interval alone, the block mean is a smoothed speed, and a
+smoothed speed regressed on the unsmoothed one has a slope below 1 wherever the cart speeds up or
+slows down: the filter then reads the wheel's scale low (by about 2 % on the benchmark's validation
+split for a reader exact at the block's mean speed). ``b`` is GPR's own scale error, shared by all its
 speeds of a run (the wave speed it assumes, the ground it reads): prior N(0, `gpr_bias_sigma`^2),
 constant. Its reported variance covers the scatter of one speed, which averages out; b does not,
 so however many GPR speeds agree, s only moves the share sigma_s^2 / (sigma_s^2 + sigma_b^2) of
@@ -37,13 +43,16 @@ class WheelScaleFilter:
 
     `add_wheel(t_ns, v)` keeps the wheel speeds of the last `history_s`; `add_gpr(t0, t1, v, var)`
     updates s (and GPR's shared scale error b, prior 0 +- `gpr_bias_sigma`) with a GPR speed over
-    [t0, t1] where the wheel's mean speed there is at least `min_speed_mps` (else no scale
-    information); innovations beyond `gate_sigmas` (0: none) are refused. Stamps are int ns.
+    [t0, t1], read from traces `window_pad_s` beyond each end, where the wheel's mean speed over
+    [t0 - pad, t1 + pad] is at least `min_speed_mps` (else no scale information); innovations beyond
+    `gate_sigmas` (0: none) are refused. A GPR speed that arrives before the wheel has covered its span
+    waits (`pending`) and is used by the first wheel speed stamped at or after the span's end. Stamps are
+    int ns.
     """
 
     def __init__(
         self, *, prior_sigma: float, random_walk: float, history_s: float, min_speed_mps: float, gate_sigmas: float,
-        gpr_bias_sigma: float = 0.0,
+        gpr_bias_sigma: float = 0.0, window_pad_s: float = 0.0,
     ) -> None:
         self.prior_sigma = float(prior_sigma)
         self.gpr_bias_sigma = float(gpr_bias_sigma)
@@ -51,6 +60,7 @@ class WheelScaleFilter:
         self.history_ns = int(round(history_s * 1e9))
         self.min_speed_mps = float(min_speed_mps)
         self.gate_sigmas = float(gate_sigmas)
+        self.pad_ns = int(round(window_pad_s * 1e9))
         self.reset()
 
     def reset(self) -> None:
@@ -62,6 +72,12 @@ class WheelScaleFilter:
         self._t_ns: int | None = None
         self._wheel_t: deque[int] = deque()
         self._wheel_v: deque[float] = deque()
+        self._pending: deque[tuple[int, int, float, float]] = deque()
+
+    @property
+    def pending(self) -> int:
+        """GPR speeds waiting for the wheel to cover their span."""
+        return len(self._pending)
 
     @property
     def variance(self) -> float:
@@ -80,6 +96,12 @@ class WheelScaleFilter:
         while self._wheel_t and self._wheel_t[0] < t_ns - self.history_ns:
             self._wheel_t.popleft()
             self._wheel_v.popleft()
+        if self._pending:
+            waiting = [obs for obs in self._pending if obs[1] + self.pad_ns > t_ns]
+            ready = [obs for obs in self._pending if obs[1] + self.pad_ns <= t_ns]
+            self._pending = deque(waiting)
+            for obs in ready:
+                self._update(*obs)
 
     def wheel_mean_mps(self, t_start_ns: int, t_end_ns: int) -> float | None:
         """Mean wheel speed of the samples in (t_start, t_end]; for a zero-length window (a GPR message
@@ -103,8 +125,17 @@ class WheelScaleFilter:
         return float(np.mean([self._wheel_v[j] for j in range(lo, hi)]))
 
     def add_gpr(self, t_start_ns: int, t_end_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
-        """Update s with one GPR speed; True when it was used."""
-        v_wheel = self.wheel_mean_mps(t_start_ns, t_end_ns)
+        """Update s with one GPR speed; True when it was used now (False: no scale information, refused, or
+        waiting for the wheel to cover its span)."""
+        if not self._wheel_t or self._wheel_t[-1] < t_end_ns + self.pad_ns:
+            self._pending.append((int(t_start_ns), int(t_end_ns), float(v_fwd_mps), float(variance_m2ps2)))
+            while len(self._pending) > 1 and self._pending[0][1] < self._pending[-1][1] - self.history_ns:
+                self._pending.popleft()  # a wheel that stopped publishing: keep at most a history's worth
+            return False
+        return self._update(t_start_ns, t_end_ns, v_fwd_mps, variance_m2ps2)
+
+    def _update(self, t_start_ns: int, t_end_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
+        v_wheel = self.wheel_mean_mps(t_start_ns - self.pad_ns, t_end_ns + self.pad_ns)
         if v_wheel is None or abs(v_wheel) < self.min_speed_mps:
             return False
         cov = self._cov.copy()

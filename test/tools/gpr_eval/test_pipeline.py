@@ -85,6 +85,30 @@ def test_an_oracle_run_needs_no_odometry_weights_and_fuses_the_scaled_labels(sho
     assert result.modes["continuous"].run.counters["gpr_used"] > 50
 
 
+def test_an_ideal_reader_run_fuses_block_means_and_on_a_real_folder_says_it_needs_the_truth(short_sequence,
+                                                                                           tmp_path):
+    import shutil
+
+    from gpr_eval.errors import EvalError
+    from gpr_eval.ideal import block_mean_m
+    from gpr_sim.truth import load_truth
+
+    bare = ModelPaths(odom=tmp_path / "none.pt", saliency_dir=tmp_path)
+    cfg = PipelineConfig(eval=EvalConfig(gpr_source="ideal", references=False))
+    result = evaluate_prepared(prepare_sequence(short_sequence, cfg, bare), cfg, modes=("continuous",))
+    p = result.pairs
+    read = np.isfinite(p.dist_m)
+    assert read.mean() > 0.5  # nsh_h: echoes under most of the track
+    half_window = cfg.preproc_for("nsh_h").window_traces // 2
+    block = block_mean_m(load_truth(short_sequence), p.t_prev_ns, p.t_curr_ns, half_window)
+    np.testing.assert_allclose(p.dist_m[read], np.abs(block[read]))
+    assert result.modes["continuous"].run.counters["gpr_used"] > 50
+    real = tmp_path / short_sequence.name
+    shutil.copytree(short_sequence, real)
+    with pytest.raises(EvalError, match="no truth sidecar"):
+        evaluate_prepared(prepare_sequence(real, cfg, bare), cfg, modes=("continuous",))
+
+
 def test_the_ceilings_run_beside_the_modes_and_the_exact_wheel_needs_a_truth_sidecar(short_sequence, tmp_path):
     import shutil
 
