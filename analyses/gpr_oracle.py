@@ -95,6 +95,27 @@ def _weighted(ates: list[tuple[str, float, float]]) -> dict[str, float]:
     return out
 
 
+def _ideal_reading(prepared: list) -> dict[str, float]:
+    """What the best reader of a pair reads: the share of the pairs, its RMSE on them [cm] (the median over the
+    sequences of what each reports), and its mean |per-sequence scale bias| [%] against the labels."""
+    import numpy as np
+
+    from gpr_eval.ideal import ideal_pairs, sequence_truth
+    from gpr_eval.pipeline import PipelineConfig
+
+    config = PipelineConfig()
+    read, sigma, bias = [], [], []
+    for p in prepared:
+        half_window = config.preproc_for(p.site).window_traces // 2
+        table = ideal_pairs(p.pairs, sequence_truth(p.folder), half_window=half_window)
+        ok = np.isfinite(table.dist_m)
+        read.append(ok)
+        sigma.append(float(np.sqrt(table.variance_m2[0])))
+        bias.append(float(np.sum(table.dist_m[ok]) / np.sum(np.abs(table.true_m[ok])) - 1.0))
+    return {"read_share": float(np.mean(np.concatenate(read))), "rmse_cm_median": 100 * float(np.median(sigma)),
+            "abs_scale_bias_pct_mean": 100 * float(np.mean(np.abs(bias)))}
+
+
 def _run(prepared: list, config, mode: str) -> dict:  # noqa: ANN001 - PipelineConfig
     from gpr_eval.pipeline import evaluate_prepared
 
@@ -157,6 +178,10 @@ def main(argv: list[str] | None = None) -> None:
             for mode in ("continuous", "intermittent"):
                 row(graph, "network", mode, _run(prepared, base, mode))
         if not args.no_ideal:
+            reading = _ideal_reading(prepared)
+            print(f"the best reader of a pair reads {100 * reading['read_share']:.1f} % of the pairs, "
+                  f"{reading['rmse_cm_median']:.2f} cm per pair (median over the sequences), mean |scale bias| "
+                  f"{reading['abs_scale_bias_pct_mean']:.2f} %", flush=True)
             ideal = PipelineConfig(eval=EvalConfig(gpr_source="ideal"), fusion=fusion)
             for mode in ("continuous", "intermittent"):
                 row(graph, "ideal", mode, _run(prepared, ideal, mode))

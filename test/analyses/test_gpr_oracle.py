@@ -1,5 +1,5 @@
 """analyses/gpr_oracle.py: graph variants from the command line, Weighted-ATE per site, and on a 40 s generated
-sequence the reference rows (the wheel corrected) and an exact oracle against IMU+WE."""
+sequence the reference rows (the wheel corrected), an exact oracle against IMU+WE, and the ideal reader's reading."""
 
 from __future__ import annotations
 
@@ -24,7 +24,8 @@ def test_weighted_ate_is_per_site_and_overall_weighted_by_track_length(oracle):
 
 
 @pytest.mark.slow
-def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads(oracle, tmp_path, capsys):
+def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads_and_the_ideal_reader_is_unbiased(
+        oracle, tmp_path, capsys):
     from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import PipelineConfig
     from gpr_sim import SimConfig, simulate_to
@@ -42,6 +43,9 @@ def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads(ora
     assert set(raw) == {"nsh_b", "overall"} and raw["nsh_b"] == raw["overall"]
     assert exact["overall"] < 0.5 * raw["overall"]
     assert gpr["overall"] < raw["overall"]
+    reading = oracle._ideal_reading(prepared)  # the best reader of a pair: unbiased where it reads
+    assert 0.3 < reading["read_share"] <= 1.0 and reading["abs_scale_bias_pct_mean"] < 2.0
+    assert 0.1 < reading["rmse_cm_median"] < 10.0
 
 
 def test_its_help_names_the_oracle_grid_and_the_graph_variants(run_analysis):

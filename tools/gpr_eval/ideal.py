@@ -13,9 +13,12 @@ gpr_floor.py`` gives its per-pair floors.
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from gpr_eval.errors import EvalError
 
 if TYPE_CHECKING:
     from gpr_eval.pairs import PairTable
@@ -25,6 +28,16 @@ EMPTY_SNR = 1.0
 """A pair whose block's reflector echoes reach a matched-filter SNR below this is empty: unreadable."""
 MIN_SIGMA_M = 1e-3
 """Floor of the ideal reader's reported sigma per pair."""
+
+
+def sequence_truth(folder: str | Path) -> Truth:
+    """The truth sidecar of a generated sequence; EvalError naming the file on a real one."""
+    from gpr_sim.truth import load_truth, truth_path
+
+    if not truth_path(folder).is_file():
+        raise EvalError(f"{truth_path(folder)}: no truth sidecar; the ideal GPR reader (gpr_source ideal) needs a "
+                        "generated sequence")
+    return load_truth(folder)
 
 
 def _block_bounds(truth: Truth, t_prev_ns: np.ndarray, t_curr_ns: np.ndarray,

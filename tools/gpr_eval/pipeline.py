@@ -33,7 +33,7 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +44,7 @@ from gpr_eval.config import GATE_VARIANTS, GPR_FUSED_MODES, MODES, REFERENCE_MOD
 from gpr_eval.consistency import gpr_nees
 from gpr_eval.errors import EvalError, ModelsError
 from gpr_eval.feed import FusionRun, SensorStreams, run_fusion
-from gpr_eval.ideal import ideal_pairs
+from gpr_eval.ideal import ideal_pairs, sequence_truth
 from gpr_eval.pairs import PairTable, emission_stamps, observations, online_directions, oracle_pairs
 from gpr_fusion import FusionConfig
 from gpr_odom.config import OdomConfig
@@ -53,9 +53,6 @@ from gpr_preproc.traces import check_sequence
 from gpr_saliency.config import SaliencyConfig
 from gpr_training.odom.config import LabelConfig
 from gpr_training.odom.dataset import label_intervals
-
-if TYPE_CHECKING:
-    from gpr_sim.truth import Truth
 
 
 @dataclass(frozen=True)
@@ -321,16 +318,6 @@ def _true_forward_speed(folder: Path, t_ns: np.ndarray) -> np.ndarray | None:
     return np.interp(t_ns.astype(np.float64), truth.t_ns.astype(np.float64), truth.v_body_mps[:, 0])
 
 
-def _truth(folder: Path) -> Truth:
-    """The truth sidecar of a generated sequence; EvalError naming the file on real data."""
-    from gpr_sim.truth import load_truth, truth_path
-
-    if not truth_path(folder).is_file():
-        raise EvalError(f"{truth_path(folder)}: no truth sidecar; the ideal GPR reader (gpr_source ideal) needs a "
-                        "generated sequence")
-    return load_truth(folder)
-
-
 def _check_shape(what: str, model: tuple[int, int], pairs: tuple[int, ...]) -> None:
     if tuple(model) != tuple(pairs):
         raise ModelsError(f"{what} takes {model[0]} x {model[1]} windows, the preprocessing gives "
@@ -368,7 +355,7 @@ def evaluate_prepared(
         table = oracle_pairs(table, bias=ev.oracle_bias, noise_m=ev.oracle_noise_m, seed=ev.oracle_seed,
                              name=prepared.name, variance=ev.oracle_variance)
     elif ev.gpr_source == "ideal":
-        table = ideal_pairs(table, _truth(Path(prepared.folder)),
+        table = ideal_pairs(table, sequence_truth(prepared.folder),
                             half_window=cfg.preproc_for(prepared.site).window_traces // 2)
     for mode in modes:
         why = mode_unavailable(prepared, mode, ev.gate_variant, gpr_source=ev.gpr_source)
