@@ -4,23 +4,23 @@ The encoder's dominant error is its wheel-radius scale, constant for long stretc
 its 10 Hz wheel factors treat their error as white noise, so any number of them agree on the
 wrong scale and outweigh every GPR factor (2.5 Hz, ~10x larger sigma) by orders of magnitude. This
 filter estimates s = true forward speed / wheel reading from each GPR observation and the wheel's
-mean speed over the same window (at its instant, for a GPR speed stamped at one):
+mean speed over the span the GPR reader saw:
 
     v_gpr = (s + b) * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
 
-and the graph's wheel factors use s * v_wheel. A GPR reader sees the motion over its pair's whole block
-of traces, half a B-scan window beyond each end of the pair's interval, so its speed is that block's
-mean: ``v_wheel`` is averaged over the same span (`window_pad_s` before the window's start and after its
-end). Compared with the wheel over the interval alone, the block mean is a smoothed speed, and a
-smoothed speed regressed on the unsmoothed one has a slope below 1 wherever the cart speeds up or
-slows down: the filter then reads the wheel's scale low (by about 2 % on the benchmark's validation
-split for a reader exact at the block's mean speed). ``b`` is GPR's own scale error, shared by all its
-speeds of a run (the wave speed it assumes, the ground it reads): prior N(0, `gpr_bias_sigma`^2),
-constant. Its reported variance covers the scatter of one speed, which averages out; b does not,
-so however many GPR speeds agree, s only moves the share sigma_s^2 / (sigma_s^2 + sigma_b^2) of
-the way to them (0 = GPR's scale taken as exact: the filter is scalar). Without GPR nothing
-updates s: it stays 1 (the wheel as read). Bounded cost: O(1) per observation plus a wheel
-history of `history_s`.
+and the graph's wheel factors use s * v_wheel. A reader of a B-scan pair sees the motion over the
+pair's whole block of traces, half a window beyond each end of its interval, so its speed is the
+block's mean; ``v_wheel`` is the wheel's mean over the same span (`window_pad_s` before the
+interval's start and after its end; at a zero-length interval's instant, interpolated, when the pad
+is 0). Against the wheel over the interval alone the block mean is a smoothed speed, and a smoothed
+speed regressed on the unsmoothed one has a slope below 1 wherever the cart speeds up or slows
+down: the filter would read the wheel's scale low (test_wheel_scale.py). ``b`` is GPR's own scale
+error, shared by all its speeds of a run (the wave speed it assumes, the ground it reads): prior
+N(0, `gpr_bias_sigma`^2), constant. Its reported variance covers the scatter of one speed, which
+averages out; b does not, so however many GPR speeds agree, s only moves the share
+sigma_s^2 / (sigma_s^2 + sigma_b^2) of the way to them (0 = GPR's scale taken as exact: the filter
+is scalar). Without GPR nothing updates s: it stays 1 (the wheel as read). Bounded cost: O(1) per
+observation plus a wheel history of `history_s`.
 
 Chosen over a scale variable in the factor graph (tried: one per keyframe, per block, per minute,
 each wheel factor constraining forward = S x wheel speed): that variable, shared by the wheel
