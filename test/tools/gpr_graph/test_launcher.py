@@ -32,13 +32,22 @@ def test_launcher_starts_every_node_and_all_exit_0_within_5_s_of_sigint(tmp_path
     finally:
         if launcher.poll() is None:
             launcher.kill()
-    output = launcher.stdout.read().decode()
+    output = launcher.stdout.read().decode() + _log_tails(log_dir)  # the nodes' logs too: where one hung
     assert rc == 0, output
     assert stop_s < 5.0, output
     assert "all nodes exited 0" in output
     for spec in GRAPH:
         log = (log_dir / f"{spec.name}.log").read_text()
         assert "Traceback" not in log, log
+
+
+def _log_tails(log_dir, lines: int = 20) -> str:
+    tails = []
+    for spec in GRAPH:
+        path = log_dir / f"{spec.name}.log"
+        text = path.read_text().splitlines()[-lines:] if path.is_file() else ["(no log)"]
+        tails.append(f"\n--- {path.name} (last {lines} lines) ---\n" + "\n".join(text))
+    return "".join(tails)
 
 
 def test_launcher_with_fail_fast_stops_the_graph_when_a_node_dies(tmp_path, probe):
