@@ -100,14 +100,13 @@ def _ideal_reading(prepared: list) -> dict[str, float]:
     sequences of what each reports), and its mean |per-sequence scale bias| [%] against the labels."""
     import numpy as np
 
-    from gpr_eval.ideal import ideal_pairs, sequence_truth
-    from gpr_eval.pipeline import PipelineConfig
+    from gpr_eval.config import EvalConfig
+    from gpr_eval.pipeline import PipelineConfig, fused_pairs
 
-    config = PipelineConfig()
+    config = PipelineConfig(eval=EvalConfig(gpr_source="ideal"))
     read, sigma, bias = [], [], []
     for p in prepared:
-        half_window = config.preproc_for(p.site).window_traces // 2
-        table = ideal_pairs(p.pairs, sequence_truth(p.folder), half_window=half_window)
+        table = fused_pairs(p, config)
         ok = np.isfinite(table.dist_m)
         read.append(ok)
         sigma.append(float(np.sqrt(table.variance_m2[0])))

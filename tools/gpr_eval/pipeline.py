@@ -341,6 +341,19 @@ def mode_unavailable(
     return None
 
 
+def fused_pairs(prepared: PreparedSequence, config: PipelineConfig) -> PairTable:
+    """The pair table whose distances the GPR modes fuse (``EvalConfig.gpr_source``): the network's, or (analysis
+    only) the oracle's or the ideal reader's, which the result's table then holds too."""
+    ev = config.eval
+    if ev.gpr_source == "oracle":
+        return oracle_pairs(prepared.pairs, bias=ev.oracle_bias, noise_m=ev.oracle_noise_m, seed=ev.oracle_seed,
+                            name=prepared.name, variance=ev.oracle_variance)
+    if ev.gpr_source == "ideal":
+        return ideal_pairs(prepared.pairs, sequence_truth(prepared.folder),
+                           half_window=config.preproc_for(prepared.site).window_traces // 2)
+    return prepared.pairs
+
+
 def evaluate_prepared(
     prepared: PreparedSequence, config: PipelineConfig | None = None, *, modes: tuple[str, ...] = MODES
 ) -> SequenceResult:
@@ -350,13 +363,7 @@ def evaluate_prepared(
     results: dict[str, ModeResult] = {}
     skipped: dict[str, str] = {}
     stage = dict(prepared.stage_s)
-    table = prepared.pairs
-    if ev.gpr_source == "oracle":  # analysis only: the fused distances (and the result's table) are the oracle's
-        table = oracle_pairs(table, bias=ev.oracle_bias, noise_m=ev.oracle_noise_m, seed=ev.oracle_seed,
-                             name=prepared.name, variance=ev.oracle_variance)
-    elif ev.gpr_source == "ideal":
-        table = ideal_pairs(table, sequence_truth(prepared.folder),
-                            half_window=cfg.preproc_for(prepared.site).window_traces // 2)
+    table = fused_pairs(prepared, cfg)
     for mode in modes:
         why = mode_unavailable(prepared, mode, ev.gate_variant, gpr_source=ev.gpr_source)
         if why is not None:
