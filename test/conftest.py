@@ -121,6 +121,38 @@ def probe() -> Iterator[Probe]:
     probe.close()
 
 
+STUCK_NODE_SOURCE = """
+import threading
+
+from rclpy.node import Node
+
+from gpr_common.ros.runner import run_node
+
+
+class StuckTeardown(Node):
+    def __init__(self):
+        super().__init__("stuck_teardown")
+
+    def destroy_node(self):
+        threading.Event().wait()  # a teardown that never returns, as a middleware deadlock would not
+
+
+if __name__ == "__main__":
+    raise SystemExit(run_node(StuckTeardown))
+"""
+
+
+@pytest.fixture
+def stuck_node_module(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
+    """The name of a module, importable by child processes, whose node ``stuck_teardown`` runs under
+    `gpr_common.ros.runner.run_node` and hangs in ``destroy_node``."""
+    folder = tmp_path / "stuck"
+    folder.mkdir()
+    (folder / "stuck_teardown_node.py").write_text(STUCK_NODE_SOURCE)
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(folder), os.environ.get("PYTHONPATH")])))
+    return "stuck_teardown_node"
+
+
 TINY_T0_NS = 1_613_063_708_123_456_789
 
 

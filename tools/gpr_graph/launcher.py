@@ -3,7 +3,8 @@
 Each node runs as `python -m <module> --ros-args --params-file FILE [-p use_sim_time:=true]`
 in its own session (so a Ctrl-C in the terminal reaches only the launcher), with stdout and
 stderr in `<log_dir>/<node>.log`. On SIGINT/SIGTERM the launcher sends SIGINT to every node,
-then SIGTERM after `grace_s`, then SIGKILL. With `fail_fast` the first node that exits on its
+then, after `grace_s`, SIGUSR1 (the node writes its threads' stacks to its log) and SIGTERM, then
+SIGKILL. With `fail_fast` the first node that exits on its
 own stops the whole graph; with `respawn` a node that died is started again (and counted).
 
 No rclpy here: the launcher only manages processes.
@@ -146,7 +147,10 @@ class Launcher:
                 time.sleep(0.05)
             late = [c for c in running if c.proc.poll() is None]
             for child in late:
-                self._log(f"{child.spec.name} did not stop in time: sending {sig.name}")
+                if sig == signal.SIGTERM:  # first its stacks into its log (`gpr_common.ros.runner`): where it hangs
+                    _signal(child.proc, signal.SIGUSR1)
+                self._log(f"{child.spec.name} did not stop in time: sending {sig.name}"
+                          + (f" (its threads' stacks are in {child.log_path})" if sig == signal.SIGTERM else ""))
                 _signal(child.proc, sig)
             deadline = time.monotonic() + wait_s
         codes = {}

@@ -5,11 +5,13 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
 
-from gpr_graph.graph import GRAPH
+from gpr_graph.graph import GRAPH, NodeSpec
+from gpr_graph.launcher import Launcher, LaunchOptions
 
 pytestmark = pytest.mark.ros
 
@@ -131,3 +133,27 @@ def test_nodes_do_not_outlive_a_launcher_that_was_killed(tmp_path, probe):
         launcher.send_signal(signal.SIGKILL)
         launcher.wait()
     assert probe.spin_until(lambda: "gpr_odom" not in probe.node.get_node_names(), timeout_s=15)
+
+
+def test_a_node_that_does_not_stop_in_the_grace_period_gets_its_stacks_into_its_log(tmp_path, probe,
+                                                                                     stuck_node_module):
+    spec = NodeSpec(name="stuck_teardown", package="test", executable="stuck", module=stuck_node_module,
+                    config="gpr_preproc.config:PreprocConfig", summary="a node whose teardown hangs")
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    use_sim_time: false\n")
+    lines: list[str] = []
+    # grace 0.5 s: SIGUSR1 and SIGTERM then, SIGKILL 2 s later, before the node's own 3 s teardown timeout
+    launcher = Launcher(LaunchOptions(params_file=params, log_dir=tmp_path / "logs", nodes=(spec,), grace_s=0.5),
+                        log=lines.append)
+    runner = threading.Thread(target=launcher.run)
+    runner.start()
+    try:
+        assert probe.spin_until(lambda: "stuck_teardown" in probe.node.get_node_names(), timeout_s=30), lines
+    finally:
+        launcher.request_stop()
+        runner.join(timeout=30)
+    log = (tmp_path / "logs" / "stuck_teardown.log").read_text()
+    assert any(ln.startswith("stuck_teardown did not stop in time: sending SIGTERM (its threads' stacks are in")
+               for ln in lines), lines
+    assert "in destroy_node" in log, log
+    assert lines[-1] == "stopped: stuck_teardown exited -9", lines

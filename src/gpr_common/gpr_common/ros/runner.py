@@ -3,10 +3,17 @@
 `rclpy.init` without rclpy's signal handlers; SIGINT/SIGTERM set a flag; the executor spins
 in short slices until the flag; then the node is destroyed and the context shut down. The
 stock `rclpy.spin` + `KeyboardInterrupt` pattern crashed on shutdown (docs/DESIGN.md, section 4.9).
+
+Two escapes for a process stuck in a C call, where no Python signal handler runs (`faulthandler`
+works from C): SIGUSR1 writes every thread's Python stack to stderr (the node's log) and the node
+goes on; and a teardown (executor, node, context) that has not finished `TEARDOWN_TIMEOUT_S` after
+the stop writes the stacks under a ``Timeout`` line and exits with code 1, instead of waiting for
+a SIGKILL.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import re
 import signal
 import sys
@@ -21,6 +28,9 @@ from rclpy.signals import SignalHandlerOptions
 
 from gpr_common.errors import GprLocError
 
+#: Seconds the teardown after a stop may take before the process dumps its stacks and exits 1;
+#: under the launcher's grace period (`gpr_graph.launcher.LaunchOptions.grace_s`, 5 s).
+TEARDOWN_TIMEOUT_S = 3.0
 
 def params_files(args: Sequence[str]) -> list[str]:
     """The files named by ``--params-file FILE`` in the ``--ros-args`` part of a command line."""
@@ -67,6 +77,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
 
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     argv = list(args) if args is not None else sys.argv
     try:
         check_params_files(argv)
@@ -93,6 +104,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
             executor.spin_once(timeout_sec=0.1)
         return 0
     finally:
+        faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT_S, exit=True)
         # the executor's own shutdown before the context's: left to its __del__, it may run after
         # try_shutdown and print a traceback (InvalidHandle) into the node's log
         if executor is not None:
@@ -100,3 +112,4 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
