@@ -4,8 +4,8 @@ Each node runs as `python -m <module> --ros-args --params-file FILE [-p use_sim_
 in its own session (so a Ctrl-C in the terminal reaches only the launcher), with stdout and
 stderr in `<log_dir>/<node>.log`. On SIGINT/SIGTERM the launcher sends SIGINT to every node,
 then, after `grace_s`, SIGUSR1 (the node writes its threads' stacks to its log) and SIGTERM, then
-SIGKILL. With `fail_fast` the first node that exits on its
-own stops the whole graph; with `respawn` a node that died is started again (and counted).
+SIGKILL. With `fail_fast` the first node that exits on its own stops the whole graph; with
+`respawn` a node that died is started again (and counted).
 
 No rclpy here: the launcher only manages processes.
 """

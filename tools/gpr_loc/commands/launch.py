@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="stop the whole graph as soon as one node exits on its own (exit 1)")
     parser.add_argument("--respawn", action="store_true", help="restart a node that died, reporting each restart")
     parser.add_argument("--grace", type=float, default=5.0, metavar="S",
-                        help="seconds between SIGINT and SIGTERM when stopping (default 5)")
+                        help="seconds between SIGINT and SIGTERM when stopping; a node still running then first gets "
+                        "SIGUSR1 and writes its threads' stacks to its log (default 5)")
     parser.add_argument("--write-params", type=Path, default=None, metavar="FILE",
                         help="write the default parameters YAML (documented) to FILE and exit")
 

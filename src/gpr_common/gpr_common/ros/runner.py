@@ -32,6 +32,7 @@ from gpr_common.errors import GprLocError
 #: under the launcher's grace period (`gpr_graph.launcher.LaunchOptions.grace_s`, 5 s).
 TEARDOWN_TIMEOUT_S = 3.0
 
+
 def params_files(args: Sequence[str]) -> list[str]:
     """The files named by ``--params-file FILE`` in the ``--ros-args`` part of a command line."""
     files, in_ros_args = [], False
