@@ -155,5 +155,6 @@ def test_a_node_that_does_not_stop_in_the_grace_period_gets_its_stacks_into_its_
     log = (tmp_path / "logs" / "stuck_teardown.log").read_text()
     assert any(ln.startswith("stuck_teardown did not stop in time: sending SIGTERM (its threads' stacks are in")
                for ln in lines), lines
-    assert "in destroy_node" in log, log
-    assert lines[-1] == "stopped: stuck_teardown exited -9", lines
+    assert "in destroy_node" in log.split("Timeout (0:00:03)!")[0], log  # SIGUSR1's dump, before any of the timeout's
+    # SIGKILL 2.5 s after the stop, or, on a machine slow enough to delay the launcher, the node's own 3 s timeout
+    assert lines[-1] in ("stopped: stuck_teardown exited -9", "stopped: stuck_teardown exited 1"), lines
