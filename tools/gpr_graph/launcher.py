@@ -147,10 +147,11 @@ class Launcher:
                 time.sleep(0.05)
             late = [c for c in running if c.proc.poll() is None]
             for child in late:
+                note = ""
                 if sig == signal.SIGTERM:  # first its stacks into its log (`gpr_common.ros.runner`): where it hangs
                     _signal(child.proc, signal.SIGUSR1)
-                self._log(f"{child.spec.name} did not stop in time: sending {sig.name}"
-                          + (f" (its threads' stacks are in {child.log_path})" if sig == signal.SIGTERM else ""))
+                    note = f" (its threads' stacks are in {child.log_path})"
+                self._log(f"{child.spec.name} did not stop in time: sending {sig.name}{note}")
                 _signal(child.proc, sig)
             deadline = time.monotonic() + wait_s
         codes = {}

@@ -97,11 +97,16 @@ class WheelScaleFilter:
             self._wheel_t.popleft()
             self._wheel_v.popleft()
         if self._pending:
-            waiting = [obs for obs in self._pending if obs[1] + self.pad_ns > t_ns]
-            ready = [obs for obs in self._pending if obs[1] + self.pad_ns <= t_ns]
-            self._pending = deque(waiting)
+            waiting, ready = deque(), []
+            for obs in self._pending:
+                (ready if self._covered(obs[1]) else waiting).append(obs)
+            self._pending = waiting
             for obs in ready:
                 self._update(*obs)
+
+    def _covered(self, t_end_ns: int) -> bool:
+        """Whether the wheel speeds reach the end of the span of a GPR speed over an interval ending at t_end."""
+        return bool(self._wheel_t) and self._wheel_t[-1] >= t_end_ns + self.pad_ns
 
     def wheel_mean_mps(self, t_start_ns: int, t_end_ns: int) -> float | None:
         """Mean wheel speed of the samples in (t_start, t_end]; for a zero-length window (a GPR message
@@ -127,7 +132,7 @@ class WheelScaleFilter:
     def add_gpr(self, t_start_ns: int, t_end_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
         """Update s with one GPR speed; True when it was used now (False: no scale information, refused, or
         waiting for the wheel to cover its span)."""
-        if not self._wheel_t or self._wheel_t[-1] < t_end_ns + self.pad_ns:
+        if not self._covered(t_end_ns):
             self._pending.append((int(t_start_ns), int(t_end_ns), float(v_fwd_mps), float(variance_m2ps2)))
             while len(self._pending) > 1 and self._pending[0][1] < self._pending[-1][1] - self.history_ns:
                 self._pending.popleft()  # a wheel that stopped publishing: keep at most a history's worth
