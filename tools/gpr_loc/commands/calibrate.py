@@ -30,11 +30,19 @@ from collections.abc import Callable
 from pathlib import Path
 
 DEFAULT_DATA_DIR = Path("data/benchmark")
-SHIPPED_FROM = (
-    "The shipped defaults (0.03 and 0.04) are this command's figures with the shipped weights on the benchmark's "
-    "training split (`gpr-loc calibrate scale-priors`, no options), rounded to two decimals; a slow test "
-    "(test/tools/gpr_loc/commands/test_calibrate.py) checks that they still round to them."
-)
+
+
+def shipped_from() -> str:
+    """Where the shipped priors come from, with their values as `FusionConfig` holds them."""
+    from gpr_fusion.config import FusionConfig
+
+    d = FusionConfig()
+    return (
+        f"The shipped defaults ({d.wheel_scale_prior_sigma:g} and {d.wheel_scale_gpr_bias_sigma:g}) are this "
+        "command's figures with the shipped weights on the benchmark's training split (`gpr-loc calibrate "
+        "scale-priors`, no options), rounded to two decimals; a slow test "
+        "(test/tools/gpr_loc/commands/test_calibrate.py) checks that they still round to them."
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         description=(
             "Measure FusionConfig's wheel_scale_prior_sigma (RMS of the wheel's per-sequence scale bias over the "
             "sequences) and wheel_scale_gpr_bias_sigma (RMS of GPR-OdomNet's per-sequence scale bias on the "
-            "HVS-gated pairs of its validation sequences), both as fractions. " + SHIPPED_FROM
+            "HVS-gated pairs of its validation sequences), both as fractions. " + shipped_from()
         ),
     )
     p.add_argument("--weights", type=Path, default=None, metavar="FILE",

@@ -116,8 +116,15 @@ class TrainConfig(Config):
         "factor per step (a horizon of 1 / (1 - decay) steps); 0 = the trained weights themselves", lo=0.0, hi=0.9999,
     )
     calibrate_scale: bool = param(
-        True, "after training, set each site's scale (and the unknown site's) so that the validation pairs' "
-        "estimated distances add up to their true total (removes the site's mean scale bias)",
+        True, "after training, set each site's scale (and the unknown site's) so that the estimated distances of "
+        "the validation pairs (those that moved at least calibrate_min_m) add up to their true total (removes the "
+        "site's mean scale bias)",
+    )
+    calibrate_min_m: float = param(
+        0.0, "the scale is calibrated on the validation pairs whose true distance is at least this; 0 = every "
+        "pair. 0.05 (the moving pairs of the reading diagnostics) leaves out the standing pairs, which the network "
+        "reads as its prior: all moving pairs then read right on average, the gated ones long (README, 'What any "
+        "reader of a pair could gain'; `analyses/odom_rescale.py`)", unit="m", lo=0.0, hi=10.0,
     )
     time_budget_s: float = param(
         480.0, "training stops after this much wall time (data loading excluded), keeping the best epoch",

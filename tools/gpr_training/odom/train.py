@@ -31,10 +31,12 @@
   has decayed when either limit ends the run). The validated model is an exponential moving
   average of the weights (`ema_decay`; its batch-norm statistics too); the epoch with the best
   validation RMSE (known sites) is kept; stops early after `patience` epochs without progress.
-- Afterwards (`calibrate_scale`) each site's scale is set so that the estimates of its
-  validation pairs add up to their true distance (the unknown site's: over all validation
-  pairs, blind), and the variance model is fitted on the validation pairs, per site (known
-  site) and for the unknown site. The validation figures in the metrics are after this step.
+- Afterwards (`calibrate`) each site's scale is set so that the estimates of its validation
+  pairs (those whose true distance is at least `calibrate_min_m`, by default every one) add up to
+  their true distance (the unknown site's: over every site's, blind), and the variance model is
+  fitted on the validation pairs, per site (known site) and for the unknown site. The validation
+  figures in the metrics are after this step. Counted in, the standing pairs pull the moving pairs'
+  scale low: the network reads a standing pair as its prior, 13-19 cm where the truth is 0.
 
 `gpr-loc train odom` (tools/gpr_loc/commands/train.py) loads the data and writes the weights.
 """
@@ -90,11 +92,12 @@ class TrainingSet:
 
 def assemble(
     pairs: Sequence[SequencePairs], *, sites: Sequence[str], val_fraction: float, window_traces: int,
-    pair_step_traces: int, val_sequences: Collection[str] | None = None,
+    pair_step_traces: int, val_sequences: Collection[str] | None = None, validation_only: bool = False,
 ) -> TrainingSet:
     """Concatenate the labelled pairs of several sequences and split them (see the module doc).
 
     ``val_sequences``: names of the sequences that are validation as a whole; None = the tails.
+    ``validation_only``: a set with no training pairs is allowed (to evaluate trained weights on it).
     """
     if not pairs:
         raise DatasetError("no sequences to train on")
@@ -148,7 +151,7 @@ def assemble(
         spans=np.array(spans, dtype=np.int64).reshape(-1, 5),
         step_traces=pair_step_traces,
     )
-    if not (~out.is_val).any() or not out.is_val.any():
+    if not out.is_val.any() or not (validation_only or (~out.is_val).any()):
         raise DatasetError(f"too few labelled pairs to split ({len(out)} in {len(pairs)} sequences)")
     return out
 
@@ -317,22 +320,45 @@ def _ema_update(avg: torch.nn.Module, live: torch.nn.Module, decay: float) -> No
             a.copy_(b)
 
 
+def calibrate(
+    model: GprOdomNet, ts: TrainingSet, val_idx: np.ndarray, *, device: torch.device, scale: bool = True,
+    min_m: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, dict[str, VarianceModel]]:
+    """After training: each site's scale set on the validation pairs ``val_idx`` (``scale``; `_calibrate_scale`
+    over those whose true distance is at least ``min_m``), then the variance model fitted on them per site and for
+    the unknown site (key ""). Returns the validation estimates with the site known and blind (len(val_idx),) each,
+    and the variance models."""
+    val_pred = predict(model, ts, val_idx, device=device)
+    val_blind = predict(model, ts, val_idx, device=device, blind=True)
+    if scale:
+        val_pred, val_blind = _calibrate_scale(model, ts, val_idx, val_pred, val_blind, min_m=min_m)
+    variance = {"": fit_variance_model(val_blind, ts.target_m[val_idx])}
+    for s, name in enumerate(ts.sites):
+        sel = ts.site[val_idx] == s
+        if sel.sum() >= 2:
+            variance[name] = fit_variance_model(val_pred[sel], ts.target_m[val_idx][sel])
+    return val_pred, val_blind, variance
+
+
 @torch.no_grad()
 def _calibrate_scale(
-    model: GprOdomNet, ts: TrainingSet, val_idx: np.ndarray, pred: np.ndarray, blind: np.ndarray
+    model: GprOdomNet, ts: TrainingSet, val_idx: np.ndarray, pred: np.ndarray, blind: np.ndarray, *,
+    min_m: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each site's learned scale (and the unknown site's) multiplied by sum(true) / sum(estimated)
-    over its validation pairs; returns the validation estimates (len(val_idx),) rescaled."""
+    over its validation pairs whose true distance is at least ``min_m``; returns the validation
+    estimates (len(val_idx),) rescaled."""
     true = ts.target_m[val_idx].astype(np.float64)
+    moving = true >= min_m
     pred, blind = pred.copy(), blind.copy()
     for s in range(len(ts.sites)):
-        sel = ts.site[val_idx] == s
+        sel = (ts.site[val_idx] == s) & moving
         if sel.sum() >= 2 and pred[sel].sum() > 0:
             factor = float(true[sel].sum() / pred[sel].astype(np.float64).sum())
             model.site_log_scale[s] += math.log(factor)
-            pred[sel] *= factor
-    if blind.sum() > 0:
-        factor = float(true.sum() / blind.astype(np.float64).sum())
+            pred[ts.site[val_idx] == s] *= factor
+    if blind[moving].sum() > 0:
+        factor = float(true[moving].sum() / blind[moving].astype(np.float64).sum())
         model.site_log_scale[model.unknown_site] += math.log(factor)
         blind *= factor
     return pred, blind
@@ -470,15 +496,8 @@ def train_odomnet(
                 "best": f"{run.best_score * 100:.2f}cm@{run.best_epoch}"}):
                 break
     model = kept
-    val_pred = predict(model, ts, val_idx, device=device)
-    val_blind = predict(model, ts, val_idx, device=device, blind=True)
-    if tcfg.calibrate_scale:
-        val_pred, val_blind = _calibrate_scale(model, ts, val_idx, val_pred, val_blind)
-    variance = {"": fit_variance_model(val_blind, ts.target_m[val_idx])}
-    for s, name in enumerate(ts.sites):
-        sel = ts.site[val_idx] == s
-        if sel.sum() >= 2:
-            variance[name] = fit_variance_model(val_pred[sel], ts.target_m[val_idx][sel])
+    val_pred, val_blind, variance = calibrate(model, ts, val_idx, device=device, scale=tcfg.calibrate_scale,
+                                              min_m=tcfg.calibrate_min_m)
     metrics = _metrics(ts, val_idx, val_pred, val_blind)
     metrics.update(
         **run.summary(), device=device.type, val_rmse_before_calibration_m=run.best_score,

@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+from gpr_fusion.config import FusionConfig
 from gpr_loc import cli
 from gpr_loc.commands import calibrate
 
@@ -79,14 +80,14 @@ def test_the_help_says_which_command_produced_the_shipped_priors(capsys):
         cli.main(["calibrate", "scale-priors", "--help"])
     assert exit_info.value.code == 0
     text = " ".join(capsys.readouterr().out.split())
-    assert "The shipped defaults (0.03 and 0.04) are this command's figures with the shipped weights" in text
+    d = FusionConfig()
+    assert (f"The shipped defaults ({d.wheel_scale_prior_sigma:g} and {d.wheel_scale_gpr_bias_sigma:g}) are this "
+            "command's figures with the shipped weights") in text
     assert "(`gpr-loc calibrate scale-priors`, no options), rounded to two decimals" in text
 
 
 @pytest.mark.slow
 def test_the_shipped_priors_are_what_the_command_measures_on_the_training_split_rounded(tmp_path, capsys):
-    from gpr_fusion.config import FusionConfig
-
     rc = cli.main(["calibrate", "scale-priors", "--data-dir", str(tmp_path), "--no-progress"])  # generates 216 x 80 s
     assert rc == 0
     got = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -59,6 +60,15 @@ def test_whole_held_out_sequences_are_validation_and_the_others_lose_their_tails
     assert (ts.sequence == 0).sum() == kept.labels.valid[: len(kept) - n_val - 8].sum()
 
 
+def test_a_set_of_validation_sequences_only_is_refused_unless_asked_for_and_then_holds_every_labelled_pair(two_runs):
+    names = {sp.name for sp in two_runs}
+    with pytest.raises(DatasetError, match="too few labelled pairs to split"):
+        assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8, val_sequences=names)
+    ts = assemble(two_runs, sites=SITES, val_fraction=0.25, window_traces=64, pair_step_traces=8, val_sequences=names,
+                  validation_only=True)
+    assert ts.is_val.all() and len(ts) == sum(int(sp.labels.valid.sum()) for sp in two_runs)
+
+
 def test_stream_pairs_come_from_training_sequences_before_their_tails_with_labels_scaled_by_the_factor(make_run):
     a, _ = make_run(duration_s=16.0, speed_mps=0.4, seed=1, site="nsh_h")
     b, _ = make_run(duration_s=16.0, speed_mps=0.7, seed=2, site="gates_g")
@@ -107,9 +117,31 @@ def test_a_short_run_logs_every_epoch_keeps_the_best_and_fits_the_variance_per_s
     assert set(result.variance_model) == {"", "nsh_h", "gates_g"}
     assert not result.model.training
     val = np.flatnonzero(ts.is_val)
-    for s in np.unique(ts.site[val]):  # the calibrated scale: each site's estimates add up to the truth
-        sel = ts.site[val] == s
+    moving = ts.target_m[val] >= TrainConfig().calibrate_min_m
+    for s in np.unique(ts.site[val]):  # the calibrated scale: each site's moving estimates add up to the truth
+        sel = (ts.site[val] == s) & moving
         assert result.val_pred_m[sel].sum() == pytest.approx(ts.target_m[val][sel].sum(), rel=1e-4)
+
+
+def test_the_site_scale_is_set_on_the_moving_pairs_so_a_standing_pairs_prior_does_not_pull_it_low():
+    from gpr_odom.model import GprOdomNet
+    from gpr_training.odom.train import _calibrate_scale
+
+    model = GprOdomNet()
+    true = np.array([0.0, 0.0, 0.2, 0.3, 0.0, 0.2, 0.4])
+    site = np.array([0, 0, 0, 0, 1, 1, 1])
+    pred = np.array([0.15, 0.15, 0.18, 0.27, 0.1, 0.22, 0.44])  # site 0 moving 10 % short, site 1 10 % long
+    ts = SimpleNamespace(target_m=true, site=site, sites=("gates_g", "nsh_b", "nsh_h"))
+    idx = np.arange(true.size)
+    got, blind = _calibrate_scale(model, ts, idx, pred, pred.copy(), min_m=0.05)
+    assert got[2:4] == pytest.approx(true[2:4]) and got[5:] == pytest.approx(true[5:])
+    assert got[:2] == pytest.approx(pred[:2] / 0.9)  # a standing pair is rescaled with its site
+    assert torch.exp(model.site_log_scale[:2].detach()).tolist() == pytest.approx([1 / 0.9, 1 / 1.1])
+    blind_scale = float(torch.exp(model.site_log_scale[3].detach()))  # the unknown site: every site's moving pairs
+    assert blind_scale == pytest.approx(true[true > 0].sum() / pred[true > 0].sum())
+    every, _ = _calibrate_scale(GprOdomNet(), ts, idx, pred, pred.copy(), min_m=0.0)
+    assert every[:4].sum() == pytest.approx(true[:4].sum())  # counted in, the standing pairs' 0.3 m ...
+    assert every[2:4].sum() < 0.8 * true[2:4].sum()  # ... set the moving pairs' scale far too low
 
 
 @pytest.mark.slow

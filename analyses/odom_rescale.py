@@ -1,0 +1,89 @@
+"""Analysis: GPR-OdomNet weights with each site's scale set again on their own validation sequences.
+
+Run (from the repository root):
+
+    python analyses/odom_rescale.py --min-m 0.05 --out /tmp/odom_moving.pt [--weights FILE]
+
+Training ends by setting each site's scale so that the estimates of its validation pairs add up to their
+true distance (`gpr_training.odom.train.calibrate`). This script redoes that step on trained weights
+(default: the shipped ones), over the validation pairs whose true distance is at least ``--min-m``
+(`TrainConfig.calibrate_min_m`; 0 gives back the weights' own scale), and refits the variance model the
+same way. The validation sequences are the ones the weights' manifest names (``data.validation_sequences``,
+whole training sequences the network never saw), read from ``--data-dir``. It prints per site the standing
+pairs' share and mean reading and the factor its scale moves by, and writes ``--out`` with its manifest.
+The weights are then evaluated like any other (``gpr-loc evaluate --odom-weights OUT``). Analysis only:
+the shipped weights come from ``gpr-loc train odom``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+STANDING_M = 0.01  # pairs below this true distance count as standing (as in the reading diagnostics)
+
+
+def main(argv: list[str] | None = None) -> int:
+    import torch
+
+    from gpr_odom.weights import load_weights, save_weights
+    from gpr_training.odom.config import LabelConfig, TrainConfig
+    from gpr_training.odom.dataset import load_pairs
+    from gpr_training.odom.train import assemble, calibrate, predict
+
+    parser = argparse.ArgumentParser(prog="python analyses/odom_rescale.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--weights", type=Path, default=None, metavar="FILE",
+                        help="GPR-OdomNet weights (default: the shipped)")
+    parser.add_argument("--min-m", type=float, default=TrainConfig().calibrate_min_m, metavar="M",
+                        help="calibrate on the validation pairs whose true distance is at least this [m] (default "
+                             "%(default)g: every pair, as training does)")
+    parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), metavar="DIR",
+                        help="where the validation sequences are (default data/benchmark)")
+    parser.add_argument("--out", type=Path, required=True, metavar="FILE",
+                        help="the rescaled weights (.pt; a .json beside it)")
+    parser.add_argument("--threads", type=int, default=2, metavar="N", help="preprocessing processes (default 2)")
+    args = parser.parse_args(argv)
+
+    loaded = load_weights(args.weights)
+    model, manifest = loaded.model, loaded.manifest
+    names = list(manifest.get("data", {}).get("validation_sequences") or [])
+    missing = [n for n in names if not (args.data_dir / n).is_dir()]
+    if not names or missing:
+        print(f"odom_rescale: {loaded.path}: " + (f"{len(missing)} validation sequences not in {args.data_dir}"
+              f" (first {missing[0]}; `gpr-loc simulate --benchmark train`)" if names else
+              "its manifest names no validation sequences"), file=sys.stderr)
+        return 2
+    train_cfg = manifest.get("train_config", {})
+    pairs = load_pairs([args.data_dir / n for n in names], labels=LabelConfig(**manifest.get("label_config", {})),
+                       progress=False, workers=args.threads)
+    window, step = int(manifest["preproc_config"]["window_traces"]), int(manifest["preproc_config"]["pair_step_traces"])
+    ts = assemble(pairs, sites=model.cfg.sites, val_fraction=float(train_cfg.get("val_fraction", 0.1)),
+                  window_traces=window, pair_step_traces=step, val_sequences=names, validation_only=True)
+    idx = np.arange(len(ts))
+    device = torch.device("cpu")
+    before = predict(model, ts, idx, device=device).astype(np.float64)
+    _, _, variance = calibrate(model, ts, idx, device=device, min_m=args.min_m)
+    after = predict(model, ts, idx, device=device).astype(np.float64)
+    true = ts.target_m.astype(np.float64)
+    for s, site in enumerate(ts.sites):
+        sel = ts.site == s
+        if not sel.any():
+            continue
+        standing = sel & (true < STANDING_M)
+        factor = after[sel].sum() / before[sel].sum()
+        print(f"{site}: {int(sel.sum())} pairs, {standing.sum() / sel.sum():.1%} standing (read "
+              f"{100 * before[standing].mean():.1f} cm on average), scale x {factor:.4f}")
+    doc = {k: v for k, v in manifest.items() if k not in ("format", "model_config", "weights_file", "weights_sha256",
+                                                          "git_commit", "torch_version", "created_utc")}
+    doc["variance_model"] = {k: v.to_list() for k, v in variance.items()}
+    doc["rescaled"] = {"from": str(loaded.path), "min_m": args.min_m, "by": "analyses/odom_rescale.py"}
+    save_weights(args.out, model, doc)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
