@@ -10,7 +10,8 @@ true distance (`gpr_training.odom.train.calibrate`). This script redoes that ste
 (`TrainConfig.calibrate_min_m`; 0 gives back the weights' own scale), and refits the variance model the
 same way. The validation sequences are the ones the weights' manifest names (``data.validation_sequences``,
 whole training sequences the network never saw), read from ``--data-dir``. It prints per site the standing
-pairs' share and mean reading and the factor its scale moves by, and writes ``--out`` with its manifest.
+pairs' share and mean reading, the moving pairs' scale bias before and after, and the factor the scale moves
+by, and writes ``--out`` with its manifest.
 The weights are then evaluated like any other (``gpr-loc evaluate --odom-weights OUT``). Analysis only:
 the shipped weights come from ``gpr-loc train odom``.
 """
@@ -24,6 +25,12 @@ from pathlib import Path
 import numpy as np
 
 STANDING_M = 0.01  # pairs below this true distance count as standing (as in the reading diagnostics)
+MOVING_M = 0.05  # and from this one on as moving
+
+
+def _bias_pct(est_m: np.ndarray, true_m: np.ndarray) -> float:
+    """Scale bias [%] of estimates (N,) against true distances (N,): sum estimated / sum true - 1."""
+    return 100.0 * (float(est_m.sum()) / float(true_m.sum()) - 1.0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -72,10 +79,12 @@ def main(argv: list[str] | None = None) -> int:
         sel = ts.site == s
         if not sel.any():
             continue
-        standing = sel & (true < STANDING_M)
+        standing, moving = sel & (true < STANDING_M), sel & (true >= MOVING_M)
         factor = after[sel].sum() / before[sel].sum()
         print(f"{site}: {int(sel.sum())} pairs, {standing.sum() / sel.sum():.1%} standing (read "
-              f"{100 * before[standing].mean():.1f} cm on average), scale x {factor:.4f}")
+              f"{100 * before[standing].mean():.1f} cm on average); the moving pairs' scale bias "
+              f"{_bias_pct(before[moving], true[moving]):+.2f} % before, {_bias_pct(after[moving], true[moving]):+.2f} "
+              f"% after: scale x {factor:.4f}")
     doc = {k: v for k, v in manifest.items() if k not in ("format", "model_config", "weights_file", "weights_sha256",
                                                           "git_commit", "torch_version", "created_utc")}
     doc["variance_model"] = {k: v.to_list() for k, v in variance.items()}
