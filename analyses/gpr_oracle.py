@@ -13,8 +13,9 @@ label times ``1 + bias`` plus white noise of std ``noise``, reported with that v
 continuous and intermittent fusion with the network's distances and with the best reader of a pair's
 (``EvalConfig.gpr_source: ideal``, `gpr_eval.ideal`: each pair's block's mean speed where its echoes are
 over the noise, reported with its own mean squared error: what any pair reader could gain, ``--no-ideal``
-skips it). Two reference rows bound the
-wheel's share of the drift: IMU+WE with the wheel's (hidden, synthetic) radius error removed, and
+skips it). Three reference rows bound the
+wheel's share of the drift: IMU+WE with the wheel's (hidden, synthetic) radius error removed, with its
+readings during the slip episodes dropped (what a slip detector that knew every slip would leave), and
 with the wheel reading the true forward speed.
 Prints Weighted-ATE per site and overall and writes every number to ``--out``.
 One fusion run per sequence at a time: ~3 s each on this machine.
@@ -68,16 +69,30 @@ def _prepared(folders: list[Path], cache: Path) -> list:
     return out
 
 
-def _wheel_corrected(prepared, *, exact: bool) -> object:  # noqa: ANN001 - gpr_eval.pipeline.PreparedSequence
-    """The sequence with the wheel's radius error removed (synthetic truth: reading = rolled / (1 + e)),
-    or (``exact``) with the wheel reading the true forward body speed (no scale error, slip or quantization)."""
+#: The reference rows' wheels (`_wheel_corrected`), each with its row key.
+WHEEL_REFERENCES = {"scale": "wheel_scale_fixed", "slips": "wheel_slips_dropped", "exact": "wheel_exact"}
+
+
+def _wheel_corrected(prepared, how: str) -> object:  # noqa: ANN001 - gpr_eval.pipeline.PreparedSequence
+    """The sequence with the wheel corrected from the synthetic truth: ``scale``, its radius error removed (reading =
+    rolled / (1 + e)); ``slips``, its readings during a slip episode dropped (what a detector that knew every slip
+    would leave), the radius error kept; ``exact``, reading the true forward body speed (no scale error, slip or
+    quantization)."""
     import numpy as np
 
     from gpr_sim.truth import load_truth
 
     truth = load_truth(prepared.folder)
     s = prepared.streams
-    if exact:
+    if how == "slips":
+        t = s.wheel_t_ns
+        slipping = np.zeros(t.size, dtype=bool)
+        for start_ns, end_ns in np.asarray(truth.wheel_slip_spans_ns, dtype=np.int64).reshape(-1, 2):
+            slipping |= (t >= start_ns) & (t <= end_ns)
+        keep = ~slipping
+        return dataclasses.replace(prepared, streams=dataclasses.replace(
+            s, wheel_t_ns=t[keep], wheel_v_mps=s.wheel_v_mps[keep], wheel_var_m2ps2=s.wheel_var_m2ps2[keep]))
+    if how == "exact":
         v = np.interp(s.wheel_t_ns.astype(float), truth.t_ns.astype(float), truth.v_body_mps[:, 0])
     else:
         v = s.wheel_v_mps * (1.0 + float(truth.wheel_scale_error))
@@ -169,10 +184,9 @@ def main(argv: list[str] | None = None) -> None:
         base = PipelineConfig(fusion=fusion)
         row(graph, "-", "imu_we", _run(prepared, base, "imu_we"))
         if not args.no_reference:
-            for exact in (False, True):
-                fixed = [_wheel_corrected(p, exact=exact) for p in prepared]
-                row(graph, "-", "imu_we", _run(fixed, base, "imu_we"), **{"wheel_exact" if exact else
-                                                                           "wheel_scale_fixed": 1})
+            for how, key in WHEEL_REFERENCES.items():
+                row(graph, "-", "imu_we", _run([_wheel_corrected(p, how) for p in prepared], base, "imu_we"),
+                    **{key: 1})
         if not args.no_network:
             for mode in ("continuous", "intermittent"):
                 row(graph, "network", mode, _run(prepared, base, mode))

@@ -3,6 +3,7 @@ sequence the reference rows (the wheel corrected), an exact oracle against IMU+W
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 
@@ -37,7 +38,7 @@ def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads_and
     assert "preparing" not in capsys.readouterr().err  # the second time from the cache
     base = PipelineConfig()
     raw = oracle._run(prepared, base, "imu_we")["weighted_ate_m"]
-    exact = oracle._run([oracle._wheel_corrected(p, exact=True) for p in prepared], base, "imu_we")["weighted_ate_m"]
+    exact = oracle._run([oracle._wheel_corrected(p, "exact") for p in prepared], base, "imu_we")["weighted_ate_m"]
     ev = EvalConfig(gpr_source="oracle", oracle_bias=0.0, oracle_noise_m=0.0)
     gpr = oracle._run(prepared, PipelineConfig(eval=ev), "continuous")["weighted_ate_m"]
     assert set(raw) == {"nsh_b", "overall"} and raw["nsh_b"] == raw["overall"]
@@ -46,6 +47,24 @@ def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads_and
     reading = oracle._ideal_reading(prepared)  # the best reader of a pair: unbiased where it reads
     assert 0.3 < reading["read_share"] <= 1.0 and reading["abs_scale_bias_pct_mean"] < 2.0
     assert 0.1 < reading["rmse_cm_median"] < 10.0
+
+
+@pytest.mark.slow
+def test_the_slip_reference_drops_the_wheel_readings_inside_each_slip_span_and_keeps_the_rest(oracle, tmp_path):
+    from gpr_sim import SimConfig, simulate_to
+    from gpr_sim.truth import load_truth
+
+    folder = simulate_to(tmp_path, SimConfig(site="nsh_h", seed=3, duration_s=60.0, wheel_slips_per_min=4.0))
+    (prepared,) = oracle._prepared([folder], tmp_path / "cache.pkl")
+    spans = np.asarray(load_truth(folder).wheel_slip_spans_ns).reshape(-1, 2)
+    assert len(spans) > 0
+    got = oracle._wheel_corrected(prepared, "slips").streams
+    t, kept = prepared.streams.wheel_t_ns, np.isin(prepared.streams.wheel_t_ns, got.wheel_t_ns)
+    inside = np.any((t[:, None] >= spans[:, 0]) & (t[:, None] <= spans[:, 1]), axis=1)
+    assert inside.any() and not kept[inside].any() and kept[~inside].all()
+    assert np.array_equal(got.wheel_v_mps, prepared.streams.wheel_v_mps[~inside])
+    assert got.wheel_var_m2ps2.size == got.wheel_t_ns.size
+    assert set(oracle.WHEEL_REFERENCES) == {"scale", "slips", "exact"}
 
 
 def test_its_help_names_the_oracle_grid_and_the_graph_variants(run_analysis):
