@@ -227,6 +227,18 @@ gpr_fusion:
     wheel_scale_history_s: 10.0
     # a GPR speed is compared with the wheel's mean speed from this long before its window's start to this long after its end: the span of traces its pair was read from (half a B-scan window, 32 traces at 20 Hz; see wheel_scale.py) [s]; range 0.0..60.0; default 1.6
     wheel_scale_window_pad_s: 1.6
+    # leave out the wheel readings of a slip, found against the IMU (see slips.py): the wheel's change of speed over wheel_slip_window_s falls short of the IMU's integrated forward acceleration by more than wheel_slip_threshold_mps; counted as wheel_slipping on /diagnostics; default true
+    wheel_slip_detection: true
+    # shortfall of the wheel's speed change against the IMU's that starts a slip; the slip ends when the wheel is back within half of it of the speed the IMU carried forward [m/s]; range 0.0001..10.0; default 0.08
+    wheel_slip_threshold_mps: 0.08
+    # span over which the wheel's and the IMU's speed changes are compared (a slip's onset takes ~0.2 s) [s]; range 0.02..10.0; default 0.3
+    wheel_slip_window_s: 0.3
+    # each end of that span is the mean of the wheel's readings over this (a reading's noise would start false slips) [s]; range 0.01..10.0; default 0.1
+    wheel_slip_average_s: 0.1
+    # a slip ends at the latest this long after its span began (the IMU's integrated speed drifts) [s]; range 0.1..60.0; default 3.5
+    wheel_slip_max_s: 3.5
+    # trailing mean of the forward specific force taken as its slow part (accelerometer bias, gravity along a tilted axis) and removed before integrating [s]; range 0.5..600.0; default 10.0
+    wheel_slip_bias_window_s: 10.0
     # at a standstill (every wheel reading of a keyframe interval at or below still_speed_mps) the interval's mean gyro measures the gyro bias (zero angular-rate update); default true
     stationary_gyro_bias: true
     # no stationary update when the mean gyro differs from the current bias by more than this (turning in place) [rad/s]; range 0.0..10.0; default 0.02

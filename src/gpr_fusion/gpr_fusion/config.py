@@ -179,6 +179,31 @@ class FusionConfig(Config):
         "long after its end: the span of traces its pair was read from (half a B-scan window, 32 traces at "
         "20 Hz; see wheel_scale.py)", unit="s", lo=0.0, hi=60.0,
     )
+    wheel_slip_detection: bool = param(
+        True, "leave out the wheel readings of a slip, found against the IMU (see slips.py): the wheel's change of "
+        "speed over wheel_slip_window_s falls short of the IMU's integrated forward acceleration by more than "
+        "wheel_slip_threshold_mps; counted as wheel_slipping on /diagnostics",
+    )
+    wheel_slip_threshold_mps: float = param(
+        0.08, "shortfall of the wheel's speed change against the IMU's that starts a slip; the slip ends when the "
+        "wheel is back within half of it of the speed the IMU carried forward", unit="m/s", lo=1e-4, hi=10.0,
+    )
+    wheel_slip_window_s: float = param(
+        0.3, "span over which the wheel's and the IMU's speed changes are compared (a slip's onset takes ~0.2 s)",
+        unit="s", lo=0.02, hi=10.0,
+    )
+    wheel_slip_average_s: float = param(
+        0.1, "each end of that span is the mean of the wheel's readings over this (a reading's noise would start "
+        "false slips)", unit="s", lo=0.01, hi=10.0,
+    )
+    wheel_slip_max_s: float = param(
+        3.5, "a slip ends at the latest this long after its span began (the IMU's integrated speed drifts)",
+        unit="s", lo=0.1, hi=60.0,
+    )
+    wheel_slip_bias_window_s: float = param(
+        10.0, "trailing mean of the forward specific force taken as its slow part (accelerometer bias, gravity "
+        "along a tilted axis) and removed before integrating", unit="s", lo=0.5, hi=600.0,
+    )
     stationary_gyro_bias: bool = param(
         True, "at a standstill (every wheel reading of a keyframe interval at or below still_speed_mps) the "
         "interval's mean gyro measures the gyro bias (zero angular-rate update)",

@@ -31,6 +31,7 @@ from gpr_fusion.gpr_queue import GprObservation, GprQueue
 from gpr_fusion.imu import ImuInterval, preintegration_params
 from gpr_fusion.keyframes import Keyframe, KeyframeStep, WheelQueue, interval_factors
 from gpr_fusion.mounting import Mounting
+from gpr_fusion.slips import SlipDetector
 from gpr_fusion.startup import Origin, StartupWindow, origin_at
 from gpr_fusion.state import Estimate, ResetEvent, TrajectoryHistory, Update, UpdateStats
 from gpr_fusion.trigger import IMU_COUNT, TIMER, KeyframeTrigger
@@ -77,6 +78,9 @@ class FusionEstimator:
         )
         self._continuity = ContinuousPose(c.odom_max_correction_mps, c.odom_max_correction_radps)
         self._mount = Mounting(c.imu_mount_rpy_rad, c.imu_mount_xyz_m, c.gpr_antenna_xyz_m)
+        self._slips = SlipDetector(threshold_mps=c.wheel_slip_threshold_mps, window_s=c.wheel_slip_window_s,
+                                   average_s=c.wheel_slip_average_s, max_s=c.wheel_slip_max_s,
+                                   bias_window_s=c.wheel_slip_bias_window_s)
         self._begin_init()
 
     # ----------------------------------------------------------------------------- inputs
@@ -95,6 +99,7 @@ class FusionEstimator:
             return None
         accel, gyro = self._mount.imu_to_body(t_ns, accel, gyro)
         self._counters["imu_accepted"] += 1
+        self._slips.add_imu(t_ns, float(accel[0]))
         if self._startup is not None:
             return self._initialize() if self._startup.add_imu((t_ns, accel, gyro), self._last_wheel) else None
         return self._add_running_imu(t_ns, accel, gyro)
@@ -118,6 +123,9 @@ class FusionEstimator:
         if not self._stamp_ok("wheel", t_ns):
             return False
         self._counters["wheel_accepted"] += 1
+        if self.config.wheel_slip_detection and self._slips.slipping(t_ns, v):
+            self._counters["wheel_slipping"] += 1
+            return False
         self._last_wheel = (t_ns, v)
         self._scale.add_wheel(t_ns, v)
         if self._startup is not None:
@@ -342,6 +350,7 @@ class FusionEstimator:
             self._last_wheel = None
             self._last_output_ns = None
             self._scale.reset()
+            self._slips.reset()
             for gate in self._gates.values():
                 gate.clear()
         elif self._state is not None:

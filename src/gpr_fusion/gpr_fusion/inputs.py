@@ -76,6 +76,7 @@ def check_gpr(
 #: Every counter the estimator keeps (the node publishes them on /diagnostics):
 #: `<stream>_accepted` / `_rejected_<reason>` per input; `imu_late`, `wheel_late`: stamped at or
 #: before the last keyframe (after a timer keyframe, or arriving after their keyframe was made);
+#: `wheel_slipping`: accepted wheel readings left out as a slip (`slips`);
 #: `gpr_used` (a factor), `gpr_too_late` (its keyframes already marginalised), `gpr_dropped`
 #: (while initialising, over `gpr_max_pending`, or pending at a reset), `gpr_disabled`
 #: (`use_gpr` false); keyframes made, by the timer, over an IMU gap; graph resets.
@@ -93,6 +94,7 @@ COUNTER_NAMES: tuple[str, ...] = (
     ),
     "imu_late",
     "wheel_late",
+    "wheel_slipping",
     "gpr_used",
     "gpr_too_late",
     "gpr_dropped",
