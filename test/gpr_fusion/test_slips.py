@@ -77,6 +77,22 @@ def test_a_small_shortfall_under_the_threshold_is_not_a_slip():
     assert not flags.any()
 
 
+def test_a_wheel_that_brakes_while_the_imu_is_silent_is_not_held_back():
+    det = detector()
+    n = int(20.0 / IMU_DT_S)
+    t = np.arange(n) * IMU_DT_S
+    speed = 0.8 - np.clip(0.6 * (t - 10.0), 0.0, 0.8)  # brakes to a stop from 10 s on ...
+    silent = (t >= 9.9) & (t < 11.5)  # ... while the IMU has a gap
+    flags = []
+    for i in range(n):
+        stamp = T0_NS + int(round(t[i] * 1e9))
+        if i % WHEEL_EVERY == 0:
+            flags.append(det.slipping(stamp, float(speed[i])))
+        if not silent[i]:
+            det.add_imu(stamp, float(np.gradient(speed, IMU_DT_S)[i]))
+    assert not any(flags)
+
+
 def test_the_estimator_leaves_a_slips_readings_out_counts_them_and_keeps_them_without_detection(synth):
     motion = synth.synthesize([(2.0, 0.0, 0.0), (2.0, 0.3, 0.0), (26.0, 0.0, 0.0)])
     n = motion.t_ns.size

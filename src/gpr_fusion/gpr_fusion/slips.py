@@ -16,7 +16,9 @@ When the wheel's speed falls short of the IMU's by more than `threshold_mps` (in
 begins: the speed it should read is the wheel's at the start of that span plus the IMU's change since then, and
 every reading is held back until the wheel's mean is back within ``threshold_mps / 2`` of it, or `max_s` after
 the span's start (the IMU's integrated speed drifts; beyond that the wheel is trusted again). Bounded cost: O(1)
-per sample and the IMU samples of `bias_window_s`.
+per sample and the IMU samples of `bias_window_s`. Where the IMU does not cover the span (at start-up, or a gap in
+it longer than `average_s`, across which nothing is integrated) nothing is judged and a slip ends: the wheel is then
+all the graph has.
 
 Readings arrive in stamp order with the IMU's (the estimator's order). Stamps are int ns.
 """
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import bisect
 from collections import deque
+from statistics import fmean
 
 
 class SlipDetector:
@@ -50,11 +53,6 @@ class SlipDetector:
         self._wheel: deque[tuple[int, float]] = deque()  # (t_ns, v) of the last window and averaging span
         self._slip: tuple[int, float, float] | None = None  # (t_ns, wheel speed, IMU dv) where the slip's span began
 
-    @property
-    def in_slip(self) -> bool:
-        """Whether the last wheel reading was held back."""
-        return self._slip is not None
-
     def add_imu(self, t_ns: int, f_forward_mps2: float) -> None:
         """One IMU sample: the specific force along the body's forward axis [m/s^2]."""
         f = float(f_forward_mps2)
@@ -62,6 +60,10 @@ class SlipDetector:
         self._force_sum += f
         while self._force[0][0] < t_ns - self.bias_window_ns:
             self._force_sum -= self._force.popleft()[1]
+        if self._t_imu and t_ns - self._t_imu[-1] > self.average_ns:  # a gap: nothing is integrated across it
+            self._t_imu.clear()
+            self._dv_imu.clear()
+            self._slip = None
         if self._t_imu:
             self._dv += (f - self._force_sum / len(self._force)) * (t_ns - self._t_imu[-1]) * 1e-9
         self._t_imu.append(t_ns)
@@ -87,12 +89,15 @@ class SlipDetector:
         self._wheel.append((t_ns, float(v_mps)))
         while self._wheel[0][0] <= t_ns - self.window_ns - self.average_ns:
             self._wheel.popleft()
-        if not self._t_imu or self._wheel[0][0] > t_ns - self.window_ns:
-            return False  # not a window's worth of wheel readings yet
         now_ns, then_ns = t_ns - self.average_ns // 2, t_ns - self.window_ns - self.average_ns // 2
-        v_now = _mean(v for t, v in self._wheel if t > t_ns - self.average_ns)
+        if not self._t_imu or self._t_imu[-1] < now_ns or self._t_imu[0] > then_ns:
+            self._slip = None  # the IMU does not cover the span (start-up, a gap): the wheel is all there is
+            return False
+        if self._wheel[0][0] > t_ns - self.window_ns:
+            return False  # not a window's worth of wheel readings yet
+        v_now = fmean(v for t, v in self._wheel if t > t_ns - self.average_ns)
         if self._slip is None:
-            v_then = _mean(v for t, v in self._wheel if t <= t_ns - self.window_ns)
+            v_then = fmean(v for t, v in self._wheel if t <= t_ns - self.window_ns)
             direction = (v_then > 0) - (v_then < 0)
             shortfall = direction * ((v_now - v_then) - (self._dv_at(now_ns) - self._dv_at(then_ns)))
             if direction == 0 or shortfall >= -self.threshold_mps:
@@ -105,10 +110,3 @@ class SlipDetector:
             return False
         return True
 
-
-def _mean(values) -> float:  # noqa: ANN001 - an iterable of floats
-    total, n = 0.0, 0
-    for v in values:
-        total += v
-        n += 1
-    return total / n
