@@ -110,3 +110,21 @@ def test_the_estimator_leaves_a_slips_readings_out_counts_them_and_keeps_them_wi
     assert 60 <= held <= 75  # the slip's 1.5 s hold 75 readings at 50 Hz, less the ramps' first shortfall
     assert counts[False]["wheel_slipping"] == 0
     assert counts[True]["wheel_accepted"] == counts[False]["wheel_accepted"]
+
+
+@pytest.mark.parametrize("name", ["STRAIGHT", "TURN", "STOP"])
+def test_noisy_runs_whose_wheel_never_slips_lose_no_reading(synth, name):
+    """The noise of the smoother-against-batch test (test_batch.py): 0.1 m/s^2 on the accelerometer, 0.03 rad/s on
+    the gyro, 0.02 m/s on every wheel reading."""
+    motion = synth.synthesize(getattr(synth, name))
+    rng = np.random.default_rng(7)
+    accel = motion.accel_mps2 + rng.normal(0.0, 0.1, motion.accel_mps2.shape)
+    gyro = motion.gyro_radps + rng.normal(0.0, 0.03, motion.gyro_radps.shape)
+    speed = motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape)
+    est = FusionEstimator(FusionConfig())
+    for i in range(motion.t_ns.size):
+        t = int(motion.t_ns[i])
+        if i % WHEEL_EVERY == 0:
+            est.add_wheel(t, float(speed[i]), 1e-4)
+        est.add_imu(t, accel[i], gyro[i])
+    assert est.counters["wheel_accepted"] == 3000 and est.counters["wheel_slipping"] == 0
