@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -95,16 +97,12 @@ def test_a_wheel_that_brakes_while_the_imu_is_silent_is_not_held_back():
 
 def test_the_estimator_leaves_a_slips_readings_out_counts_them_and_keeps_them_without_detection(synth):
     motion = synth.synthesize([(2.0, 0.0, 0.0), (2.0, 0.3, 0.0), (26.0, 0.0, 0.0)])
-    n = motion.t_ns.size
-    slip = slip_episode(n, 15.0, 1.5, 0.3)
+    slipping = dataclasses.replace(motion, speed_mps=motion.speed_mps * (1.0 - slip_episode(motion.t_ns.size, 15.0,
+                                                                                           1.5, 0.3)))
     counts = {}
     for on in (True, False):
         est = FusionEstimator(FusionConfig(wheel_slip_detection=on))
-        for i in range(n):
-            t = int(motion.t_ns[i])
-            if i % WHEEL_EVERY == 0:
-                est.add_wheel(t, float(motion.speed_mps[i] * (1.0 - slip[i])), 1e-4)
-            est.add_imu(t, motion.accel_mps2[i], motion.gyro_radps[i])
+        list(synth.feed(est, slipping, wheel_every=WHEEL_EVERY))
         counts[on] = est.counters
     held = counts[True]["wheel_slipping"]
     assert 60 <= held <= 75  # the slip's 1.5 s hold 75 readings at 50 Hz, less the ramps' first shortfall
@@ -118,13 +116,10 @@ def test_noisy_runs_whose_wheel_never_slips_lose_no_reading(synth, name):
     the gyro, 0.02 m/s on every wheel reading."""
     motion = synth.synthesize(getattr(synth, name))
     rng = np.random.default_rng(7)
-    accel = motion.accel_mps2 + rng.normal(0.0, 0.1, motion.accel_mps2.shape)
-    gyro = motion.gyro_radps + rng.normal(0.0, 0.03, motion.gyro_radps.shape)
-    speed = motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape)
+    noisy = dataclasses.replace(
+        motion, accel_mps2=motion.accel_mps2 + rng.normal(0.0, 0.1, motion.accel_mps2.shape),
+        gyro_radps=motion.gyro_radps + rng.normal(0.0, 0.03, motion.gyro_radps.shape),
+        speed_mps=motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape))
     est = FusionEstimator(FusionConfig())
-    for i in range(motion.t_ns.size):
-        t = int(motion.t_ns[i])
-        if i % WHEEL_EVERY == 0:
-            est.add_wheel(t, float(speed[i]), 1e-4)
-        est.add_imu(t, accel[i], gyro[i])
+    list(synth.feed(est, noisy, wheel_every=WHEEL_EVERY))
     assert est.counters["wheel_accepted"] == 3000 and est.counters["wheel_slipping"] == 0

@@ -51,7 +51,8 @@ class SlipDetector:
         self._dv_imu: list[float] = []
         self._dv = 0.0
         self._wheel: deque[tuple[int, float]] = deque()  # (t_ns, v) of the last window and averaging span
-        self._slip: tuple[int, float, float] | None = None  # (t_ns, wheel speed, IMU dv) where the slip's span began
+        # where the slip's span began: (t_ns, wheel speed, IMU dv there, direction of travel +-1)
+        self._slip: tuple[int, float, float, int] | None = None
 
     def add_imu(self, t_ns: int, f_forward_mps2: float) -> None:
         """One IMU sample: the specific force along the body's forward axis [m/s^2]."""
@@ -99,13 +100,14 @@ class SlipDetector:
         if self._slip is None:
             v_then = fmean(v for t, v in self._wheel if t <= t_ns - self.window_ns)
             direction = (v_then > 0) - (v_then < 0)
-            shortfall = direction * ((v_now - v_then) - (self._dv_at(now_ns) - self._dv_at(then_ns)))
+            dv_then = self._dv_at(then_ns)
+            shortfall = direction * ((v_now - v_then) - (self._dv_at(now_ns) - dv_then))
             if direction == 0 or shortfall >= -self.threshold_mps:
                 return False
-            self._slip = (then_ns, v_then, self._dv_at(then_ns))
-        t0, v0, dv0 = self._slip
+            self._slip = (then_ns, v_then, dv_then, direction)
+        t0, v0, dv0, direction = self._slip
         expected = v0 + self._dv_at(now_ns) - dv0
-        if ((v0 > 0) - (v0 < 0)) * (v_now - expected) >= -0.5 * self.threshold_mps or t_ns - t0 > self.max_ns:
+        if direction * (v_now - expected) >= -0.5 * self.threshold_mps or t_ns - t0 > self.max_ns:
             self._slip = None
             return False
         return True
