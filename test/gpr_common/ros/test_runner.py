@@ -33,7 +33,11 @@ def test_sigusr1_writes_every_threads_stack_to_the_log_and_the_node_goes_on(prob
     assert probe.spin_until(lambda: "gpr_preproc" in probe.node.get_node_names(), timeout_s=30), node.output()
     node.proc.send_signal(signal.SIGUSR1)
     deadline = time.monotonic() + 10.0
-    while "most recent call first" not in node.output() and time.monotonic() < deadline:
+
+    def dumped(text: str) -> bool:  # the whole stack, down to the node's loop: the dump is written in pieces
+        return "in spin_once" in text or "in run_node" in text
+
+    while not dumped(node.output()) and time.monotonic() < deadline:
         time.sleep(0.1)
     out = node.output()
     assert "in spin_once" in out or "in run_node" in out, out
