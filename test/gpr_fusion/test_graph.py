@@ -47,7 +47,9 @@ def _gpr_schedule(synth, motion, estimator, *, every_s=1.0, window_s=1.0, delay_
 @pytest.mark.parametrize("name", ["straight", "turn", "stop"])
 def test_the_estimate_tracks_a_noise_free_motion_to_under_a_centimetre_for_60_s(synth, motions, name):
     motion = motions[name]
-    estimator = FusionEstimator()
+    # The graph alone: the wheel's scale calibration against the IMU integrates the forward force as a scalar,
+    # which the synthesizer's discrete turns (each 5 ms step a chord) leave about 1e-4 m/s^2 short (next test).
+    estimator = FusionEstimator(FusionConfig(wheel_scale_from_imu=False))
     updates = list(synth.feed(estimator, motion))
     assert len(updates) >= 590
     assert synth.max_position_error_m(motion, updates) < 0.01
@@ -58,6 +60,16 @@ def test_the_estimate_tracks_a_noise_free_motion_to_under_a_centimetre_for_60_s(
               for t, p in zip(history.t_ns, history.p_odom_m, strict=True)]
     assert max(errors) < 0.01
     assert estimator.counters["resets"] == 0
+
+
+@pytest.mark.parametrize("name", ["straight", "turn", "stop"])
+def test_on_a_noise_free_motion_the_imu_calibration_leaves_the_wheels_scale_within_0_1_percent_of_one(
+    synth, motions, name,
+):
+    estimator = FusionEstimator()
+    updates = list(synth.feed(estimator, motions[name]))
+    assert estimator.wheel_scale[0] == pytest.approx(1.0, abs=1e-3)  # the turn: 0.9994
+    assert synth.max_position_error_m(motions[name], updates) < 0.02
 
 
 def test_the_velocities_and_rates_match_the_truth(synth, motions):
@@ -190,7 +202,7 @@ def test_the_wheel_scale_calibrated_against_noisy_gpr_removes_the_wheels_radius_
         # GPR's scale is exact here: no shared GPR scale error to leave room for; a prior wide enough for the
         # 4 % error to be learnt within the run's first seconds
         estimator = FusionEstimator(FusionConfig(wheel_scale_state=scale_state, wheel_scale_gpr_bias_sigma=0.0,
-                                                 wheel_scale_prior_sigma=0.05))
+                                                 wheel_scale_prior_sigma=0.05, wheel_scale_from_imu=False))
         hook, _ = _gpr_schedule(synth, motion, estimator, every_s=0.5, window_s=0.5, delay_s=0.5, sigma=0.1,
                                 noise_mps=0.1)
         # a trusted wheel (its 0.01 m/s floor per keyframe) reading 4 % short: no GPR factor outvotes it
@@ -207,9 +219,9 @@ def test_the_wheel_scale_calibrated_against_noisy_gpr_removes_the_wheels_radius_
     assert results[True] < 0.3 * results[False]  # what is left: the seconds s takes to learn the error
 
 
-def test_without_gpr_the_wheel_scale_stays_one_and_the_wheel_is_taken_as_read(synth):
+def test_without_gpr_and_the_imu_calibration_the_wheel_scale_stays_one_and_the_wheel_is_taken_as_read(synth):
     motion = synth.synthesize(SHORT)
-    estimator = FusionEstimator(FusionConfig(use_gpr=False))
+    estimator = FusionEstimator(FusionConfig(use_gpr=False, wheel_scale_from_imu=False))
     hook, _ = _gpr_schedule(synth, motion, estimator, scale=1.04)
     updates = list(synth.feed(estimator, motion, wheel_scale=1 / 1.04, before_sample=hook))
     assert estimator.counters["gpr_disabled"] > 5

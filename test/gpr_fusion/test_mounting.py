@@ -86,8 +86,15 @@ def test_a_rotated_offset_imu_gives_the_aligned_ate_with_its_mounting_set_and_a_
         cfg = PipelineConfig(fusion=fusion)
         return evaluate_prepared(prepare_sequence(folder, cfg, bare), cfg, modes=("imu_we",)).modes["imu_we"].ate.ate_m
 
-    reference = ate(aligned, FusionConfig())
-    told = ate(mounted, FusionConfig(imu_mount_rpy_rad=tuple(np.radians(rpy_deg)), imu_mount_xyz_m=xyz_m))
-    not_told = ate(mounted, FusionConfig())
+    # The mounting on its own, the wheel taken as read: the wheel-scale calibration against the IMU integrates the
+    # forward force, whose lever-arm term (angular acceleration x arm) comes from differentiated gyro readings
+    # and is noisier than its noise model says, so it gains less with this IMU than with the aligned one.
+    graph = FusionConfig(wheel_scale_from_imu=False)
+    mounting = {"imu_mount_rpy_rad": tuple(np.radians(rpy_deg)), "imu_mount_xyz_m": xyz_m}
+    reference = ate(aligned, graph)
+    told = ate(mounted, graph.replace(**mounting))
+    not_told = ate(mounted, graph)
     assert told == pytest.approx(reference, rel=0.1), (reference, told, not_told)  # measured 0.144 against 0.135 m
     assert not (not_told < 1.5 * reference), (reference, told, not_told)  # 0.256 m; NaN (no trajectory) is worse
+    calibrated = ate(mounted, FusionConfig(**mounting))
+    assert calibrated < told, (told, calibrated)  # measured 0.068 m

@@ -144,10 +144,10 @@ class FusionConfig(Config):
     wheel_vertical_sigma_mps: float = param(0.05, "non-holonomic sigma of the vertical body velocity",
                                             unit="m/s", lo=1e-6, hi=10.0)
     wheel_scale_state: bool = param(
-        False, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors "
-        "use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a "
-        "GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's "
-        "is not (see docs/DESIGN.md, section 4.7)",
+        False, "calibrate the wheel's speed scale s (its radius error) against the GPR speeds too, beside the IMU "
+        "(wheel_scale_from_imu); the wheel factors use s x wheel speed (see wheel_scale.py). Off by default: it "
+        "needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped "
+        "GPR-OdomNet's is not (see docs/DESIGN.md, section 4.7)",
     )
     wheel_scale_prior_sigma: float = param(
         0.03, "prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs "
@@ -178,6 +178,25 @@ class FusionConfig(Config):
         1.6, "a GPR speed is compared with the wheel's mean speed from this long before its window's start to this "
         "long after its end: the span of traces its pair was read from (half a B-scan window, 32 traces at "
         "20 Hz; see wheel_scale.py)", unit="s", lo=0.0, hi=60.0,
+    )
+    wheel_scale_from_imu: bool = param(
+        True, "calibrate the wheel's speed scale s against the IMU: the change of the wheel's mean speed from one "
+        "wheel_scale_imu_window_s to the next against the one the forward specific force integrates to (see "
+        "speed_changes.py, wheel_scale.py); the wheel factors use s x wheel speed in every mode",
+    )
+    wheel_scale_imu_window_s: float = param(
+        1.0, "length of the windows whose mean speeds are compared, two by two", unit="s", lo=0.05, hi=60.0,
+    )
+    wheel_scale_imu_max_gap_s: float = param(
+        0.1, "a pair of windows in which the wheel's readings or the IMU's samples are further apart than this is "
+        "not used (a slip's left-out readings, a sensor that stopped)", unit="s", lo=0.001, hi=10.0,
+    )
+    wheel_scale_imu_bias_sigma: float = param(
+        0.1, "prior sigma of the forward specific force that is no acceleration (accelerometer bias, gravity along "
+        "a tilted axis), estimated with s", unit="m/s^2", lo=1e-6, hi=10.0,
+    )
+    wheel_scale_imu_bias_walk: float = param(
+        1e-3, "random-walk density of that forward bias", unit="m/s^2/sqrt(s)", lo=0.0, hi=10.0,
     )
     wheel_slip_detection: bool = param(
         True, "leave out the wheel readings of a slip, found against the IMU (see slips.py): the wheel's change of "
@@ -302,6 +321,11 @@ class FusionConfig(Config):
                 f"{self.component}: wheel_scale_history_s ({self.wheel_scale_history_s}) must exceed twice "
                 f"wheel_scale_window_pad_s ({self.wheel_scale_window_pad_s}): the wheel speeds a GPR speed is "
                 "compared with must still be there when it arrives"
+            )
+        if self.wheel_scale_imu_max_gap_s >= self.wheel_scale_imu_window_s:
+            raise ConfigError(
+                f"{self.component}: wheel_scale_imu_max_gap_s ({self.wheel_scale_imu_max_gap_s}) must be below "
+                f"wheel_scale_imu_window_s ({self.wheel_scale_imu_window_s})"
             )
         if self.max_keyframe_gap_s + self.marginalize_block_s >= self.smoother_lag_s:
             raise ConfigError(

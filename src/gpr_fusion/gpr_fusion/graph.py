@@ -32,6 +32,7 @@ from gpr_fusion.imu import ImuInterval, preintegration_params
 from gpr_fusion.keyframes import Keyframe, KeyframeStep, WheelQueue, interval_factors
 from gpr_fusion.mounting import Mounting
 from gpr_fusion.slips import SlipDetector
+from gpr_fusion.speed_changes import SpeedChanges
 from gpr_fusion.startup import Origin, StartupWindow, origin_at
 from gpr_fusion.state import Estimate, ResetEvent, TrajectoryHistory, Update, UpdateStats
 from gpr_fusion.trigger import IMU_COUNT, TIMER, KeyframeTrigger
@@ -74,7 +75,12 @@ class FusionEstimator:
             prior_sigma=c.wheel_scale_prior_sigma, random_walk=c.wheel_scale_random_walk,
             history_s=c.wheel_scale_history_s, min_speed_mps=c.wheel_scale_min_speed_mps,
             gate_sigmas=c.wheel_scale_gate_sigmas, gpr_bias_sigma=c.wheel_scale_gpr_bias_sigma,
-            window_pad_s=c.wheel_scale_window_pad_s,
+            window_pad_s=c.wheel_scale_window_pad_s, imu_bias_sigma=c.wheel_scale_imu_bias_sigma,
+            imu_bias_walk=c.wheel_scale_imu_bias_walk,
+        )
+        self._speed_changes = SpeedChanges(  # a slip shows a window of the detector's after its onset
+            window_s=c.wheel_scale_imu_window_s, max_gap_s=c.wheel_scale_imu_max_gap_s,
+            hold_s=c.wheel_slip_window_s + c.wheel_slip_average_s,
         )
         self._continuity = ContinuousPose(c.odom_max_correction_mps, c.odom_max_correction_radps)
         self._mount = Mounting(c.imu_mount_rpy_rad, c.imu_mount_xyz_m, c.gpr_antenna_xyz_m)
@@ -100,6 +106,8 @@ class FusionEstimator:
         accel, gyro = self._mount.imu_to_body(t_ns, accel, gyro)
         self._counters["imu_accepted"] += 1
         self._slips.add_imu(t_ns, float(accel[0]))
+        if self.config.wheel_scale_from_imu:
+            self._speed_changes.add_imu(t_ns, float(accel[0]))
         if self._startup is not None:
             return self._initialize() if self._startup.add_imu((t_ns, accel, gyro), self._last_wheel) else None
         return self._add_running_imu(t_ns, accel, gyro)
@@ -125,9 +133,14 @@ class FusionEstimator:
         self._counters["wheel_accepted"] += 1
         if self.config.wheel_slip_detection and self._slips.slipping(t_ns, v):
             self._counters["wheel_slipping"] += 1
+            self._speed_changes.slip(t_ns)
             return False
         self._last_wheel = (t_ns, v)
         self._scale.add_wheel(t_ns, v)
+        if self.config.wheel_scale_from_imu:
+            self._speed_changes.add_wheel(t_ns, v, var)
+            for change in self._speed_changes.ready():
+                self._scale.add_speed_change(change, self.config.imu_accel_noise_density)
         if self._startup is not None:
             self._startup.add_wheel(t_ns, v)
             return False
@@ -191,7 +204,8 @@ class FusionEstimator:
     last_estimate = property(lambda self: self._last_estimate, doc="The estimate of the latest update.")
     last_stats = property(lambda self: self._last_stats, doc="The stats of the latest update.")
     wheel_scale = property(lambda self: (self._scale.scale, self._scale.sigma),
-                           doc="The scale on new wheel speeds and its sigma (1 and the prior without GPR).")
+                           doc="The scale on new wheel speeds and its sigma (1 and the prior until the IMU or GPR "
+                               "calibrates it).")
     smoother = property(lambda self: self._window.smoother if self._window is not None else None,
                         doc="The underlying smoother (read it, do not update it), None while initialising.")
     window_stamps_ns = property(lambda self: [row[0] for row in self._window.rows] if self._window else [],
@@ -350,6 +364,7 @@ class FusionEstimator:
             self._last_wheel = None
             self._last_output_ns = None
             self._scale.reset()
+            self._speed_changes.reset()
             self._slips.reset()
             for gate in self._gates.values():
                 gate.clear()

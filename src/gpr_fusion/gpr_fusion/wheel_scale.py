@@ -1,26 +1,37 @@
-"""The wheel encoder's speed scale, calibrated against GPR: a scalar Kalman filter beside the graph.
+"""The wheel encoder's speed scale, calibrated against the IMU and GPR: a Kalman filter beside the graph.
 
 The encoder's dominant error is its wheel-radius scale, constant for long stretches. In the graph
 its 10 Hz wheel factors treat their error as white noise, so any number of them agree on the
-wrong scale and outweigh every GPR factor (2.5 Hz, ~10x larger sigma) by orders of magnitude. This
-filter estimates s = true forward speed / wheel reading from each GPR observation and the wheel's
-mean speed over the span the GPR reader saw:
+wrong scale and outweigh the other sensors by orders of magnitude. This filter estimates
+s = true forward speed / wheel reading, and the graph's wheel factors use s * v_wheel. Two sources
+update it, each optional:
 
-    v_gpr = (s + b) * v_wheel + n,   n ~ N(0, var_gpr),   s a random walk (density `random_walk`)
+- **The IMU** (`add_speed_change`): from one window to the next (`speed_changes`), the change of
+  mean speed that the forward specific force integrates to against the wheel's,
 
-and the graph's wheel factors use s * v_wheel. A reader of a B-scan pair sees the motion over the
-pair's whole block of traces, half a window beyond each end of its interval, so its speed is the
-block's mean; ``v_wheel`` is the wheel's mean over the same span (`window_pad_s` before the
-interval's start and after its end; at a zero-length interval's instant, interpolated, when the pad
-is 0). Against the wheel over the interval alone the block mean is a smoothed speed, and a smoothed
-speed regressed on the unsmoothed one has a slope below 1 wherever the cart speeds up or slows
-down: the filter would read the wheel's scale low (test_wheel_scale.py). ``b`` is GPR's own scale
-error, shared by all its speeds of a run (the wave speed it assumes, the ground it reads): prior
-N(0, `gpr_bias_sigma`^2), constant. Its reported variance covers the scatter of one speed, which
-averages out; b does not, so however many GPR speeds agree, s only moves the share
-sigma_s^2 / (sigma_s^2 + sigma_b^2) of the way to them (0 = GPR's scale taken as exact: the filter
-is scalar). Without GPR nothing updates s: it stays 1 (the wheel as read). Bounded cost: O(1) per
-observation plus a wheel history of `history_s`.
+      dv_imu = s * dv_wheel + c * T + n,   n ~ N(0, accel_density^2 * 2T/3 + s^2 * var(dv_wheel)),
+
+  with c the forward specific force that is no acceleration (the accelerometer's bias, gravity along
+  a tilted axis): prior N(0, `imu_bias_sigma`^2), a random walk of density `imu_bias_walk`. Every
+  start, stop and change of speed measures s; standing windows measure c.
+- **GPR** (`add_gpr`): each GPR speed against the wheel's mean speed over the span the reader saw,
+
+      v_gpr = (s + b) * v_wheel + n,   n ~ N(0, var_gpr).
+
+  A reader of a B-scan pair sees the motion over the pair's whole block of traces, half a window
+  beyond each end of its interval, so its speed is the block's mean; ``v_wheel`` is the wheel's
+  mean over the same span (`window_pad_s` before the interval's start and after its end; at a
+  zero-length interval's instant, interpolated, when the pad is 0). Against the wheel over the
+  interval alone the block mean is a smoothed speed, and a smoothed speed regressed on the
+  unsmoothed one has a slope below 1 wherever the cart speeds up or slows down: the filter would
+  read the wheel's scale low (test_wheel_scale.py). ``b`` is GPR's own scale error, shared by all
+  its speeds of a run (the wave speed it assumes, the ground it reads): prior N(0,
+  `gpr_bias_sigma`^2), constant. Its reported variance covers the scatter of one speed, which
+  averages out; b does not, so however many GPR speeds agree, s only moves the share
+  sigma_s^2 / (sigma_s^2 + sigma_b^2) of the way to them (0 = GPR's scale taken as exact).
+
+s itself is a random walk (density `random_walk`). With neither source s stays 1 (the wheel as
+read). Bounded cost: O(1) per observation plus a wheel history of `history_s`.
 
 Chosen over a scale variable in the factor graph (tried: one per keyframe, per block, per minute,
 each wheel factor constraining forward = S x wheel speed): that variable, shared by the wheel
@@ -37,10 +48,14 @@ from collections import deque
 
 import numpy as np
 
+from gpr_fusion.speed_changes import SpeedChange
+
 
 class WheelScaleFilter:
-    """Scale s of the wheel speed (prior 1 +- `prior_sigma`) from GPR speeds over windows.
+    """Scale s of the wheel speed (prior 1 +- `prior_sigma`) from the IMU's speed changes and GPR speeds.
 
+    `add_speed_change(change, accel_density)` updates s and the IMU's forward bias c (prior 0 +-
+    `imu_bias_sigma`, random walk `imu_bias_walk`) with one window of `speed_changes.SpeedChanges`.
     `add_wheel(t_ns, v)` keeps the wheel speeds of the last `history_s`; `add_gpr(t0, t1, v, var)`
     updates s (and GPR's shared scale error b, prior 0 +- `gpr_bias_sigma`) with a GPR speed over
     [t0, t1], read from traces `window_pad_s` beyond each end, where the wheel's mean speed over
@@ -52,9 +67,12 @@ class WheelScaleFilter:
 
     def __init__(
         self, *, prior_sigma: float, random_walk: float, history_s: float, min_speed_mps: float, gate_sigmas: float,
-        gpr_bias_sigma: float = 0.0, window_pad_s: float = 0.0,
+        gpr_bias_sigma: float = 0.0, window_pad_s: float = 0.0, imu_bias_sigma: float = 0.1,
+        imu_bias_walk: float = 0.0,
     ) -> None:
         self.prior_sigma = float(prior_sigma)
+        self.imu_bias_sigma = float(imu_bias_sigma)
+        self.imu_bias_walk = float(imu_bias_walk)
         self.gpr_bias_sigma = float(gpr_bias_sigma)
         self.random_walk = float(random_walk)
         self.history_ns = int(round(history_s * 1e9))
@@ -67,8 +85,10 @@ class WheelScaleFilter:
         """Back to the prior; the wheel history is cleared."""
         self.scale = 1.0
         self.gpr_bias = 0.0
-        self._cov = np.diag([self.prior_sigma**2, self.gpr_bias_sigma**2])  # of (s, b)
-        self.used = self.refused = 0
+        self.imu_bias = 0.0
+        self._cov = np.diag([self.prior_sigma**2, self.gpr_bias_sigma**2, self.imu_bias_sigma**2])  # of (s, b, c)
+        self.used = self.refused = 0  # GPR speeds
+        self.imu_used = self.imu_refused = 0  # speed changes
         self._t_ns: int | None = None
         self._wheel_t: deque[int] = deque()
         self._wheel_v: deque[float] = deque()
@@ -139,24 +159,49 @@ class WheelScaleFilter:
             return False
         return self._update(t_start_ns, t_end_ns, v_fwd_mps, variance_m2ps2)
 
-    def _update(self, t_start_ns: int, t_end_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
-        v_wheel = self.wheel_mean_mps(t_start_ns - self.pad_ns, t_end_ns + self.pad_ns)
-        if v_wheel is None or abs(v_wheel) < self.min_speed_mps:
-            return False
+    def _predict(self, t_ns: int) -> np.ndarray:
+        """The covariance of (s, b, c) carried forward to `t_ns` by the random walks (the clock does not go back)."""
         cov = self._cov.copy()
-        if self._t_ns is not None and t_end_ns > self._t_ns:
-            cov[0, 0] += self.random_walk**2 * (t_end_ns - self._t_ns) * 1e-9
-        h = np.array([v_wheel, v_wheel])
-        innovation = float(v_fwd_mps) - (self.scale + self.gpr_bias) * v_wheel
+        if self._t_ns is not None and t_ns > self._t_ns:
+            dt_s = (t_ns - self._t_ns) * 1e-9
+            cov[0, 0] += self.random_walk**2 * dt_s
+            cov[2, 2] += self.imu_bias_walk**2 * dt_s
+        return cov
+
+    def _correct(self, t_ns: int, cov: np.ndarray, h: np.ndarray, innovation: float, noise_var: float) -> bool:
+        """The Kalman update with measurement row `h` (3,); False when the gate refuses it."""
         ph = cov @ h
-        s_var = float(h @ ph) + float(variance_m2ps2)
+        s_var = float(h @ ph) + noise_var
         if self.gate_sigmas > 0.0 and innovation**2 > self.gate_sigmas**2 * s_var:
-            self.refused += 1
             return False
         gain = ph / s_var
         self.scale += float(gain[0]) * innovation
         self.gpr_bias += float(gain[1]) * innovation
+        self.imu_bias += float(gain[2]) * innovation
         self._cov = cov - np.outer(gain, ph)
-        self._t_ns = t_end_ns if self._t_ns is None else max(self._t_ns, t_end_ns)
+        self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
+        return True
+
+    def add_speed_change(self, change: SpeedChange, accel_density: float) -> bool:
+        """Update s and c with one window's speed changes; `accel_density` is the accelerometer's white-noise density
+        [m/s^2/sqrt(Hz)]. True when it was used (False: refused by the gate)."""
+        cov = self._predict(change.t_end_ns)
+        h = np.array([change.dv_wheel_mps, 0.0, change.dt_s])
+        innovation = change.dv_imu_mps - (self.scale * change.dv_wheel_mps + self.imu_bias * change.dt_s)
+        noise_var = accel_density**2 * change.imu_noise_s + self.scale**2 * change.dv_wheel_var_m2ps2
+        used = self._correct(change.t_end_ns, cov, h, innovation, noise_var)
+        self.imu_used += used
+        self.imu_refused += not used
+        return used
+
+    def _update(self, t_start_ns: int, t_end_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
+        v_wheel = self.wheel_mean_mps(t_start_ns - self.pad_ns, t_end_ns + self.pad_ns)
+        if v_wheel is None or abs(v_wheel) < self.min_speed_mps:
+            return False
+        cov = self._predict(t_end_ns)
+        innovation = float(v_fwd_mps) - (self.scale + self.gpr_bias) * v_wheel
+        if not self._correct(t_end_ns, cov, np.array([v_wheel, v_wheel, 0.0]), innovation, float(variance_m2ps2)):
+            self.refused += 1
+            return False
         self.used += 1
         return True
