@@ -185,7 +185,10 @@ def main(argv: list[str] | None = None) -> None:
         row(graph, "-", "imu_we", _run(prepared, base, "imu_we"))
         if not args.no_reference:
             for how, key in WHEEL_REFERENCES.items():
-                row(graph, "-", "imu_we", _run([_wheel_corrected(p, how) for p in prepared], base, "imu_we"),
+                # the perfect wheel taken as read, as the evaluation's ceiling takes it (PipelineConfig.fusion_for)
+                ref = base if how != "exact" else dataclasses.replace(
+                    base, fusion=base.fusion.replace(wheel_scale_from_imu=False))
+                row(graph, "-", "imu_we", _run([_wheel_corrected(p, how) for p in prepared], ref, "imu_we"),
                     **{key: 1})
         if not args.no_network:
             for mode in ("continuous", "intermittent"):

@@ -116,10 +116,13 @@ class PipelineConfig:
         return PreprocConfig(**values)
 
     def fusion_for(self, mode: str) -> FusionConfig:
-        """The fusion config of a mode or reference mode (GPR on or off; covariances as the evaluation asks)."""
+        """The fusion config of a mode or reference mode (GPR on or off; covariances as the evaluation asks). The
+        perfect wheel (``imu_we_exact_wheel``) is taken as read: calibrating its scale could only add the
+        calibration's own error."""
         if mode not in MODES + REFERENCE_MODES:
             raise EvalError(f"unknown mode {mode!r} (known: {', '.join(MODES + REFERENCE_MODES)})")
-        return self.fusion.replace(use_gpr=mode in GPR_FUSED_MODES, compute_covariance=self.eval.compute_covariance)
+        fusion = self.fusion.replace(wheel_scale_from_imu=False) if mode == "imu_we_exact_wheel" else self.fusion
+        return fusion.replace(use_gpr=mode in GPR_FUSED_MODES, compute_covariance=self.eval.compute_covariance)
 
     def modes(self, modes: tuple[str, ...] = MODES) -> tuple[str, ...]:
         """``modes`` and, with ``eval.references``, the reference modes after them."""

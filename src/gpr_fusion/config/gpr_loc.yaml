@@ -211,7 +211,7 @@ gpr_fusion:
     wheel_lateral_sigma_mps: 0.05
     # non-holonomic sigma of the vertical body velocity [m/s]; range 1e-06..10.0; default 0.05
     wheel_vertical_sigma_mps: 0.05
-    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds; the wheel factors use s x wheel speed (see wheel_scale.py); without GPR (IMU+WE) s stays 1. Off by default: it needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's is not (see docs/DESIGN.md, section 4.7); default false
+    # calibrate the wheel's speed scale s (its radius error) against the GPR speeds too, beside the IMU (wheel_scale_from_imu); the wheel factors use s x wheel speed (see wheel_scale.py). Off by default: it needs a GPR reader whose per-run scale bias is below the wheel's radius error, which the shipped GPR-OdomNet's is not (see docs/DESIGN.md, section 4.7); default false
     wheel_scale_state: false
     # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (`gpr-loc calibrate scale-priors` measures it on the training split; see docs/DESIGN.md, section 4.7); range 1e-06..1.0; default 0.03
     wheel_scale_prior_sigma: 0.03
@@ -227,6 +227,16 @@ gpr_fusion:
     wheel_scale_history_s: 10.0
     # a GPR speed is compared with the wheel's mean speed from this long before its window's start to this long after its end: the span of traces its pair was read from (half a B-scan window, 32 traces at 20 Hz; see wheel_scale.py) [s]; range 0.0..60.0; default 1.6
     wheel_scale_window_pad_s: 1.6
+    # calibrate the wheel's speed scale s against the IMU: the change of the wheel's mean speed from one wheel_scale_imu_window_s to the next against the one the forward specific force integrates to (see speed_changes.py, wheel_scale.py); the wheel factors use s x wheel speed in every mode; default true
+    wheel_scale_from_imu: true
+    # length of the windows whose mean speeds are compared, two by two [s]; range 0.05..60.0; default 1.0
+    wheel_scale_imu_window_s: 1.0
+    # a pair of windows in which the wheel's readings or the IMU's samples are further apart than this is not used (a slip's left-out readings, a sensor that stopped) [s]; range 0.001..10.0; default 0.1
+    wheel_scale_imu_max_gap_s: 0.1
+    # prior sigma of the forward specific force that is no acceleration (accelerometer bias, gravity along a tilted axis), estimated with s [m/s^2]; range 1e-06..10.0; default 0.1
+    wheel_scale_imu_bias_sigma: 0.1
+    # random-walk density of that forward bias [m/s^2/sqrt(s)]; range 0.0..10.0; default 0.001
+    wheel_scale_imu_bias_walk: 0.001
     # leave out the wheel readings of a slip, found against the IMU (see slips.py): the wheel's change of speed over wheel_slip_window_s falls short of the IMU's integrated forward acceleration by more than wheel_slip_threshold_mps; counted as wheel_slipping on /diagnostics; default true
     wheel_slip_detection: true
     # shortfall of the wheel's speed change against the IMU's that starts a slip; the slip ends when the wheel is back within half of it of the speed the IMU carried forward [m/s]; range 0.0001..10.0; default 0.08

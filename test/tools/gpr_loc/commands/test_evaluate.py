@@ -74,7 +74,8 @@ def test_evaluate_writes_results_report_and_plots_for_one_sequence(inputs, tmp_p
     assert all(isinstance(doc["weighted_ate_m"]["overall"][m], float) for m in REFERENCE_MODES)
     assert "| Ceiling: continuous fusion of exact GPR distances |" in captured.out
     assert set(doc["gain_captured"]["overall"]) == {"continuous", "intermittent", "oracle_gpr"}
-    # the TUM files recompute Table II's ATE: evo on the same matched stamps gives the same number
+    # the TUM files recompute Table II's ATE: evo gives the same number, to within what its nearest-stamp
+    # association costs (the 5 Hz total station against 10 Hz keyframes: up to 50 ms, 2.5 cm at 0.5 m/s)
     from evo.core import metrics, sync
     from evo.tools import file_interface
 
@@ -83,7 +84,7 @@ def test_evaluate_writes_results_report_and_plots_for_one_sequence(inputs, tmp_p
     gt, est = sync.associate_trajectories(gt, est, max_diff=0.06)
     ape = metrics.APE(metrics.PoseRelation.translation_part)
     ape.process_data((gt, est))
-    assert ape.get_statistic(metrics.StatisticsType.rmse) == pytest.approx(seq["ate_m"]["continuous"], rel=0.1)
+    assert ape.get_statistic(metrics.StatisticsType.rmse) == pytest.approx(seq["ate_m"]["continuous"], abs=0.015)
 
 
 def test_evaluate_without_weights_runs_imu_we_and_says_what_it_skipped(inputs, tmp_path: Path, capsys):

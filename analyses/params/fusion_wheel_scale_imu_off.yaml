@@ -1,0 +1,6 @@
+# Validation experiment (README, "The wheel's scale, calibrated against the IMU"): the wheel taken as read, its
+# scale not calibrated against the IMU (the graph before gpr_fusion.speed_changes).
+#   gpr-loc evaluate --split val --no-model-based-reader --params analyses/params/fusion_wheel_scale_imu_off.yaml
+gpr_fusion:
+  ros__parameters:
+    wheel_scale_from_imu: false
