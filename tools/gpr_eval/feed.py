@@ -94,7 +94,7 @@ class FusionRun:
     /odometry; ``update_ms`` (U,) the estimator's update time of each; ``final``: the final
     trajectory (`EvalConfig.final_trajectory`: the batch solve of the run's factors, or the
     fixed-lag smoother's history at the end); ``batch``: how the batch solve went (None for
-    fixed_lag).
+    fixed_lag); ``wheel_scale``: the wheel's scale (true speed / reading) the estimator ended with.
     """
 
     causal_t_ns: np.ndarray
@@ -107,6 +107,7 @@ class FusionRun:
     resets: list[tuple[int, str]] = field(default_factory=list)
     gpr_fed: int = 0
     wall_s: float = 0.0
+    wheel_scale: float = 1.0
 
 
 def _events(streams: SensorStreams, gpr: GprObservations) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -188,4 +189,5 @@ def run_fusion(
         resets=[(r.t_ns, r.reason) for r in est.resets],
         gpr_fed=len(gpr),
         wall_s=wall_s,
+        wheel_scale=est.wheel_scale[0],
     )

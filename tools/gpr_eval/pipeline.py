@@ -154,6 +154,9 @@ class PreparedSequence:
     exact_wheel_v_mps: np.ndarray | None = None
     """The true forward body speed at the wheel stamps (W,) [m/s] (``imu_we_exact_wheel``); None without a
     truth sidecar (real data)."""
+    wheel_scale_true: float | None = None
+    """The wheel's true scale, true speed / reading (1 + the generator's radius error); None without a truth
+    sidecar."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,6 +192,8 @@ class SequenceResult:
     dropped_rows: int
     cpu_s: float = 0.0
     """CPU seconds of the process that evaluated it (set by `gpr_eval.batch`; 0 when not measured)."""
+    wheel_scale_true: float | None = None
+    """The wheel's true scale (`PreparedSequence.wheel_scale_true`)."""
 
 
 def _streams(seq) -> SensorStreams:  # noqa: ANN001 - bag_convert.CmuGprSequence
@@ -308,6 +313,7 @@ def prepare_sequence(
         streams=streams, gt_t_ns=ts.t_ns, gt_p_m=ts.pos_m, pairs=table, bscan=bscan, models=models,
         thresholds=thresholds, stage_s=stage, dropped_rows=len(seq.dropped),
         exact_wheel_v_mps=_true_forward_speed(Path(folder), streams.wheel_t_ns),
+        wheel_scale_true=_true_wheel_scale(Path(folder)),
     )
 
 
@@ -319,6 +325,13 @@ def _true_forward_speed(folder: Path, t_ns: np.ndarray) -> np.ndarray | None:
         return None
     truth = load_truth(folder)
     return np.interp(t_ns.astype(np.float64), truth.t_ns.astype(np.float64), truth.v_body_mps[:, 0])
+
+
+def _true_wheel_scale(folder: Path) -> float | None:
+    """The truth sidecar's wheel scale, true speed / reading (1 + radius error); None without a sidecar."""
+    from gpr_sim.truth import load_truth, truth_path
+
+    return 1.0 + float(load_truth(folder).wheel_scale_error) if truth_path(folder).is_file() else None
 
 
 def _check_shape(what: str, model: tuple[int, int], pairs: tuple[int, ...]) -> None:
@@ -397,7 +410,7 @@ def evaluate_prepared(
         name=prepared.name, site=prepared.site, folder=prepared.folder, duration_s=prepared.duration_s,
         length_m=prepared.length_m, gt_t_ns=prepared.gt_t_ns, gt_p_m=prepared.gt_p_m, pairs=table,
         modes=results, skipped=skipped, models=prepared.models, thresholds=prepared.thresholds, stage_s=stage,
-        dropped_rows=prepared.dropped_rows,
+        dropped_rows=prepared.dropped_rows, wheel_scale_true=prepared.wheel_scale_true,
     )
 
 

@@ -25,6 +25,9 @@
   |estimate| over the pairs whose truth is below 1 cm);
 - ``gpr_nees``: per site and ``overall``, per GPR mode, ``mean`` / ``median`` / ``n`` of the fused
   GPR speeds' normalised squared error against the final trajectory (`gpr_eval.consistency`);
+- ``wheel_scale_error_pct``: per site and ``overall`` (generated sequences only), mean |error| in % of the
+  wheel's scale at the end of each run against the truth, ``as_read`` (no calibration) and per mode; each
+  sequence's ``wheel_scale`` (mode -> the estimator's last scale) and ``wheel_scale_true``;
 - ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
   ``gpr`` on the salient pairs, ``wheel_encoder_salient_pairs`` (the encoder over the same
   intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
@@ -118,6 +121,8 @@ def sequence_entry(r) -> dict[str, Any]:  # noqa: ANN001 - gpr_eval.pipeline.Seq
                           for m in r.modes},
         "batch": {m: _batch_entry(r.modes[m].run.batch) for m in r.modes},
         "gpr_nees_mean": {m: _num(float(np.mean(r.modes[m].gpr_nees)), 4) for m in r.modes if r.modes[m].gpr_nees.size},
+        "wheel_scale": {m: _num(r.modes[m].run.wheel_scale, 5) for m in r.modes},
+        "wheel_scale_true": _num(r.wheel_scale_true, 5) if r.wheel_scale_true is not None else None,
         "matched_poses": {m: r.modes[m].ate.n_matched for m in r.modes},
         "gpr_observations": {m: r.modes[m].gpr_observations for m in r.modes},
         "gpr_used": {m: r.modes[m].run.counters.get("gpr_used", 0) for m in r.modes},
@@ -271,6 +276,32 @@ def nees_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int |
                           "n": int(pooled.size)}
         out[group] = rows
     return out
+
+
+def wheel_scale_table(entries: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float | None]]:
+    """Per site and overall: mean |error| [%] of the wheel's scale at the end of each run against the truth, for
+    the wheel as read (``as_read``, scale 1) and each mode of `MODES`; empty without truth."""
+    known = [e for e in entries if e.get("wheel_scale_true")]
+    out: dict[str, dict[str, float | None]] = {}
+    for group in ([*_groups([e["site"] for e in known]), OVERALL] if known else []):
+        rows = [e for e in known if group == OVERALL or e["site"] == group]
+        as_read = [abs(1.0 / e["wheel_scale_true"] - 1.0) for e in rows]
+        out[group] = {"as_read": _num(100.0 * float(np.mean(as_read)), 3)}
+        for mode in MODES:
+            errs = [abs(e["wheel_scale"][mode] / e["wheel_scale_true"] - 1.0) for e in rows if mode in e["wheel_scale"]]
+            out[group][mode] = _num(100.0 * float(np.mean(errs)), 3) if errs else None
+    return out
+
+
+def wheel_scale_line(doc: Mapping[str, Any]) -> str:
+    """One line: how far the wheel's scale is from the truth at the end of each run, as read and as calibrated."""
+    row = doc.get("wheel_scale_error_pct", {}).get(OVERALL)
+    if not row:
+        return ""
+    names = {"imu_we": "IMU+WE", "continuous": "continuous", "intermittent": "intermittent"}
+    modes = "; ".join(f"{names.get(m, m)} {row[m]:.2f} %" for m in MODES if row.get(m) is not None)
+    return (f"The wheel's scale at the end of each run against the truth, mean |error|: as read {row['as_read']:.2f} "
+            f"%; calibrated, {modes}.")
 
 
 def nees_line(doc: Mapping[str, Any]) -> str:
@@ -440,6 +471,7 @@ def build_results(
         "displacement_rmse_cm": displacement_table(results),
         "odometry_bias_pct": bias_table(results, gate_variant=gate),
         "gpr_nees": nees_table(results),
+        "wheel_scale_error_pct": wheel_scale_table(entries),
         "odometry_reading": reading_table(results, gate_variant=gate),
         "classifier": classifier_table(results),
         "timing": dict(timing or {}),
@@ -779,7 +811,8 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   "weighted by trajectory length (paper eq. 7).",
                   table_two_markdown(doc, "weighted_ate_m"), gain_line(doc),
                   "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
-                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
+                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc),
+                  wheel_scale_line(doc)),
         *_section("## Does intermittent < continuous < IMU+WE hold?", *ordering_paragraphs(doc)),
         *(_section("## When GPR pays off: the wheel sweep (overall Weighted-ATE [m])", sweep_markdown(doc))
           if doc.get("sweep") else []),
@@ -822,7 +855,8 @@ def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None =
         *_section("**Table II: Weighted-ATE [m]** (final trajectory: the batch solve of every factor of the run)",
                   table_two_markdown(doc), gain_line(doc)),
         *_section("**As published at each update** (what `/odometry` carries)",
-                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc)),
+                  table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc),
+                  wheel_scale_line(doc)),
         *_section("**Does intermittent < continuous < IMU+WE hold?**", *ordering_paragraphs(doc)),
         *_section("**Odometry scale bias [%]** (mean |per-sequence bias|)", bias_markdown(doc)),
         *_section("**Does the odometry read the speed?** (slope of |estimate| on |truth| over moving pairs; "

@@ -64,6 +64,7 @@ def test_a_remapped_imu_is_received_and_its_silence_turns_the_fusion_node_error_
     assert int(values["received /imu/data"]) > 200  # what came on /robot/imu, under the input's name
     assert float(values["rate /imu/data [Hz]"]) > 50
     assert int(values["imu frame_id mismatches"]) > 200  # sent as base_link, imu_frame says imu_link: used, counted
+    assert values["wheel scale (true speed / reading)"] == "1.0000 +- 0.0300"  # a standing cart: still the prior
     drive(2.5, imu=False)
     level, message, values = state()
     assert level == b"\x02" and "/imu/data silent for" in message, message

@@ -22,6 +22,8 @@ from gpr_eval.report import (
     render_markdown,
     steps_line,
     weighted_table,
+    wheel_scale_line,
+    wheel_scale_table,
     write_results,
 )
 
@@ -92,6 +94,8 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
         assert set(seq["lateral_steps"][mode]["final"]) == {"max_lateral_step_m", "steps_over_10cm"}
         assert seq["batch"][mode]["failure"] == "" and seq["batch"][mode]["iterations"] >= 1
     assert doc["gpr_nees"]["overall"]["continuous"]["n"] > 0 and doc["gpr_nees"]["overall"]["continuous"]["mean"] > 0
+    assert seq["wheel_scale_true"] is not None and set(seq["wheel_scale"]) == set(MODES)
+    assert set(doc["wheel_scale_error_pct"]["overall"]) == {"as_read", *MODES}
     site = seq["site"]
     for key in ("weighted_ate_m", "displacement_rmse_cm", "odometry_bias_pct", "odometry_reading", "gpr_nees"):
         assert set(doc[key]) == {site, "overall"}
@@ -187,6 +191,25 @@ def test_the_steps_line_counts_every_run_and_where_final_is_worse_than_published
     line = steps_line({"sequences": [a, b]})
     assert "final trajectory 1 (largest step 0.120 m), as published 5 (largest 0.300 m)" in line
     assert "in 1 of 2 runs" in line
+
+
+def test_the_wheel_scale_table_is_the_mean_error_against_the_truth_as_read_and_per_mode():
+    a = entry("a", "nsh_b", 100.0, {"imu_we": 0.5})
+    a["wheel_scale"], a["wheel_scale_true"] = {"imu_we": 1.01, "continuous": 0.98}, 1.02  # read 1/1.02 - 1 short
+    b = entry("b", "nsh_h", 100.0, {"imu_we": 0.3})
+    b["wheel_scale"], b["wheel_scale_true"] = {"imu_we": 0.96}, 0.96
+    real = entry("c", "nsh_h", 100.0, {"imu_we": 0.3})
+    real["wheel_scale"], real["wheel_scale_true"] = {"imu_we": 1.0}, None  # no truth: left out
+    table = wheel_scale_table([a, b, real])
+    assert table["nsh_b"]["imu_we"] == pytest.approx(100 * (1 - 1.01 / 1.02), abs=1e-3)
+    assert table["nsh_b"]["continuous"] == pytest.approx(100 * (1 - 0.98 / 1.02), abs=1e-3)
+    assert table["nsh_h"] == {"as_read": pytest.approx(100 * (1 / 0.96 - 1), abs=1e-3), "imu_we": 0.0,
+                              "continuous": None, "intermittent": None}
+    assert table["overall"]["as_read"] == pytest.approx(50 * ((1 - 1 / 1.02) + (1 / 0.96 - 1)), abs=1e-3)
+    line = wheel_scale_line({"wheel_scale_error_pct": table})
+    assert line.startswith("The wheel's scale at the end of each run against the truth, mean |error|: as read 3.06 %")
+    assert "IMU+WE 0.49 %" in line
+    assert wheel_scale_table([real]) == {} and wheel_scale_line({"wheel_scale_error_pct": {}}) == ""
 
 
 def test_a_file_of_another_format_is_refused(tmp_path):

@@ -265,6 +265,8 @@ class FusionNode(GprNode[FusionConfig]):
             self.set_diagnostic(name, value)
         if self.last_position_sigma_m is not None:
             self.set_diagnostic("position sigma x y z [m]", " ".join(f"{s:.3f}" for s in self.last_position_sigma_m))
+        scale, sigma = self.core.wheel_scale
+        self.set_diagnostic("wheel scale (true speed / reading)", f"{scale:.4f} +- {sigma:.4f}")
         resets = self.core.resets
         self.set_diagnostic("resets", len(resets))
         if resets:
