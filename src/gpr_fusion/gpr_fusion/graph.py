@@ -2,8 +2,9 @@
 
 `FusionEstimator` is the front: it checks and orders the inputs and runs the parts, each in its own module:
 start-up (`startup`, `alignment`), the keyframe builder (`keyframes`, its trigger in `trigger`), the smoother window
-and the run's history (`window`), GPR attachment (`gpr_queue`) and estimate assembly (`assembly`); the wheel scale
-(`wheel_scale`), the published pose's continuity (`continuity`) and the sensors' mounting (`mounting`) sit beside.
+and the run's history (`window`), GPR attachment (`gpr_queue`) and estimate assembly (`assembly`); the wheel's slips
+(`slips`) and scale (`wheel_scale`, from the IMU's `speed_changes` and GPR), the published pose's continuity
+(`continuity`) and the sensors' mounting (`mounting`) sit beside.
 No relinearization by default (`relinearize` turns it on); why, and what the window costs: docs/DESIGN.md,
 sections 2.7 and 4.8. `history()` stitches each keyframe's estimate as it left the window to the window's current
 one; offline, `gpr_fusion.batch` solves every recorded factor of the run instead.

@@ -64,8 +64,8 @@ class SpeedChanges:
 
     def reset(self) -> None:
         """Forget everything (a restart of the estimator)."""
-        # the IMU's samples since shortly before the last edge: (t_ns, force held from there, the speed and the
-        # distance it integrated to there (from an arbitrary start; only differences count), segment between gaps)
+        # the IMU's samples of about the last window: (t_ns, force held from there, the speed and the distance it
+        # integrated to there (from an arbitrary start; only differences count), segment between gaps)
         self._imu: deque[tuple[int, float, float, float, int]] = deque()
         self._segment = 0
         self._imu_edge: tuple[float, int] | None = None  # the IMU's distance and segment at the last edge
@@ -96,10 +96,10 @@ class SpeedChanges:
     def _imu_distance_at(self, t_ns: int) -> tuple[float, int] | None:
         """The IMU's integrated distance at `t_ns` and its segment, from the last sample at or before it (its force
         held); None where there is none, or the IMU was silent for longer than a gap since."""
-        before = [s for s in self._imu if s[0] <= t_ns]
-        if not before or t_ns - before[-1][0] > self.max_gap_ns:
+        sample = next((s for s in reversed(self._imu) if s[0] <= t_ns), None)  # the wheel lags the IMU a little
+        if sample is None or t_ns - sample[0] > self.max_gap_ns:
             return None
-        t, f, v, x, segment = before[-1]
+        t, f, v, x, segment = sample
         dt = (t_ns - t) * 1e-9
         return x + v * dt + 0.5 * f * dt * dt, segment
 
