@@ -55,7 +55,7 @@ class WheelScaleFilter:
     """Scale s of the wheel speed (prior 1 +- `prior_sigma`) from the IMU's speed changes and GPR speeds.
 
     `add_speed_change(change, accel_density)` updates s and the IMU's forward bias c (prior 0 +-
-    `imu_bias_sigma`, random walk `imu_bias_walk`) with one window of `speed_changes.SpeedChanges`.
+    `imu_bias_sigma`, random walk `imu_bias_walk`) with one pair of windows of `speed_changes.SpeedChanges`.
     `add_wheel(t_ns, v)` keeps the wheel speeds of the last `history_s`; `add_gpr(t0, t1, v, var)`
     updates s (and GPR's shared scale error b, prior 0 +- `gpr_bias_sigma`) with a GPR speed over
     [t0, t1], read from traces `window_pad_s` beyond each end, where the wheel's mean speed over
@@ -183,7 +183,7 @@ class WheelScaleFilter:
         return True
 
     def add_speed_change(self, change: SpeedChange, accel_density: float) -> bool:
-        """Update s and c with one window's speed changes; `accel_density` is the accelerometer's white-noise density
+        """Update s and c with one pair of windows; `accel_density` is the accelerometer's white-noise density
         [m/s^2/sqrt(Hz)]. True when it was used (False: refused by the gate)."""
         cov = self._predict(change.t_end_ns)
         h = np.array([change.dv_wheel_mps, 0.0, change.dt_s])
