@@ -92,11 +92,15 @@ def _wheel_corrected(prepared, how: str) -> object:  # noqa: ANN001 - gpr_eval.p
         keep = ~slipping
         return dataclasses.replace(prepared, streams=dataclasses.replace(
             s, wheel_t_ns=t[keep], wheel_v_mps=s.wheel_v_mps[keep], wheel_var_m2ps2=s.wheel_var_m2ps2[keep]))
-    if how == "exact":
-        v = np.interp(s.wheel_t_ns.astype(float), truth.t_ns.astype(float), truth.v_body_mps[:, 0])
-    else:
-        v = s.wheel_v_mps * (1.0 + float(truth.wheel_scale_error))
+    # the exact wheel is the evaluation's own perfect wheel (`imu_we_exact_wheel`)
+    v = prepared.exact_wheel_v_mps if how == "exact" else s.wheel_v_mps * (1.0 + float(truth.wheel_scale_error))
     return dataclasses.replace(prepared, streams=dataclasses.replace(s, wheel_v_mps=v))
+
+
+def _reference_config(base, how: str):  # noqa: ANN001, ANN202 - PipelineConfig
+    """The graph a reference row runs: ``base``, except that the exact wheel is taken as read, as the evaluation's
+    ceiling takes it (`PipelineConfig.fusion_for`)."""
+    return base if how != "exact" else dataclasses.replace(base, fusion=base.fusion_for("imu_we_exact_wheel"))
 
 
 def _weighted(ates: list[tuple[str, float, float]]) -> dict[str, float]:
@@ -185,11 +189,8 @@ def main(argv: list[str] | None = None) -> None:
         row(graph, "-", "imu_we", _run(prepared, base, "imu_we"))
         if not args.no_reference:
             for how, key in WHEEL_REFERENCES.items():
-                # the perfect wheel taken as read, as the evaluation's ceiling takes it (PipelineConfig.fusion_for)
-                ref = base if how != "exact" else dataclasses.replace(
-                    base, fusion=base.fusion.replace(wheel_scale_from_imu=False))
-                row(graph, "-", "imu_we", _run([_wheel_corrected(p, how) for p in prepared], ref, "imu_we"),
-                    **{key: 1})
+                fixed = [_wheel_corrected(p, how) for p in prepared]
+                row(graph, "-", "imu_we", _run(fixed, _reference_config(base, how), "imu_we"), **{key: 1})
         if not args.no_network:
             for mode in ("continuous", "intermittent"):
                 row(graph, "network", mode, _run(prepared, base, mode))

@@ -29,7 +29,6 @@ def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads_and
         oracle, tmp_path, capsys):
     from gpr_eval.config import EvalConfig
     from gpr_eval.pipeline import PipelineConfig
-    from gpr_fusion import FusionConfig
     from gpr_sim import SimConfig, simulate_to
 
     folders = [simulate_to(tmp_path, SimConfig(site="nsh_b", seed=7, duration_s=40.0))]
@@ -39,9 +38,8 @@ def test_the_exact_wheel_and_an_exact_oracle_each_beat_the_wheel_as_it_reads_and
     assert "preparing" not in capsys.readouterr().err  # the second time from the cache
     base = PipelineConfig()
     raw = oracle._run(prepared, base, "imu_we")["weighted_ate_m"]
-    taken_as_read = PipelineConfig(fusion=FusionConfig(wheel_scale_from_imu=False))  # as the script's exact row
-    exact = oracle._run([oracle._wheel_corrected(p, "exact") for p in prepared], taken_as_read,
-                        "imu_we")["weighted_ate_m"]
+    exact_wheel = [oracle._wheel_corrected(p, "exact") for p in prepared]
+    exact = oracle._run(exact_wheel, oracle._reference_config(base, "exact"), "imu_we")["weighted_ate_m"]
     ev = EvalConfig(gpr_source="oracle", oracle_bias=0.0, oracle_noise_m=0.0)
     gpr = oracle._run(prepared, PipelineConfig(eval=ev), "continuous")["weighted_ate_m"]
     assert set(raw) == {"nsh_b", "overall"} and raw["nsh_b"] == raw["overall"]

@@ -308,30 +308,25 @@ def prepare_sequence(
     ts = seq.total_station
     length = track_length_m(ts.t_ns, ts.pos_m)
     stage["labels"] = time.perf_counter() - t0
+    exact_wheel_v, wheel_scale_true = _true_wheel(Path(folder), streams.wheel_t_ns)
     return PreparedSequence(
         name=seq.name, site=seq.site, folder=str(folder), duration_s=_span_s(streams), length_m=length,
         streams=streams, gt_t_ns=ts.t_ns, gt_p_m=ts.pos_m, pairs=table, bscan=bscan, models=models,
         thresholds=thresholds, stage_s=stage, dropped_rows=len(seq.dropped),
-        exact_wheel_v_mps=_true_forward_speed(Path(folder), streams.wheel_t_ns),
-        wheel_scale_true=_true_wheel_scale(Path(folder)),
+        exact_wheel_v_mps=exact_wheel_v, wheel_scale_true=wheel_scale_true,
     )
 
 
-def _true_forward_speed(folder: Path, t_ns: np.ndarray) -> np.ndarray | None:
-    """The truth sidecar's forward body speed at stamps ``t_ns`` (N,) [m/s]; None without a sidecar."""
+def _true_wheel(folder: Path, t_ns: np.ndarray) -> tuple[np.ndarray | None, float | None]:
+    """From the truth sidecar, read once: the true forward body speed at stamps ``t_ns`` (N,) [m/s] and the wheel's
+    true scale, true speed / reading (1 + radius error); (None, None) without a sidecar."""
     from gpr_sim.truth import load_truth, truth_path
 
     if not truth_path(folder).is_file():
-        return None
+        return None, None
     truth = load_truth(folder)
-    return np.interp(t_ns.astype(np.float64), truth.t_ns.astype(np.float64), truth.v_body_mps[:, 0])
-
-
-def _true_wheel_scale(folder: Path) -> float | None:
-    """The truth sidecar's wheel scale, true speed / reading (1 + radius error); None without a sidecar."""
-    from gpr_sim.truth import load_truth, truth_path
-
-    return 1.0 + float(load_truth(folder).wheel_scale_error) if truth_path(folder).is_file() else None
+    v = np.interp(t_ns.astype(np.float64), truth.t_ns.astype(np.float64), truth.v_body_mps[:, 0])
+    return v, 1.0 + float(truth.wheel_scale_error)
 
 
 def _check_shape(what: str, model: tuple[int, int], pairs: tuple[int, ...]) -> None:

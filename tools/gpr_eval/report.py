@@ -88,6 +88,8 @@ TABLE_ONE_NAMES = {"odomnet": "OdomNet (all pairs)", "odomnet_paper": "OdomNet (
                    "model_based": "Model-based reader (all pairs; none read = 0)",
                    "model_based_read": "Model-based reader (the pairs it reads)",
                    "wheel_encoder": "Wheel encoder (same pairs)"}
+SHORT_MODE_NAMES = {"imu_we": "IMU+WE", "continuous": "continuous", "intermittent": "intermittent"}
+"""The modes as sentences name them."""
 TABLE_TWO_NAMES = {"imu_we": "IMU & Wheel Encoder", "continuous": "OdomNet (continuous fusion)",
                    "intermittent": "HVS-OdomNet (intermittent fusion)",
                    "oracle_gpr": "Ceiling: continuous fusion of exact GPR distances",
@@ -298,8 +300,7 @@ def wheel_scale_line(doc: Mapping[str, Any]) -> str:
     row = doc.get("wheel_scale_error_pct", {}).get(OVERALL)
     if not row:
         return ""
-    names = {"imu_we": "IMU+WE", "continuous": "continuous", "intermittent": "intermittent"}
-    modes = "; ".join(f"{names.get(m, m)} {row[m]:.2f} %" for m in MODES if row.get(m) is not None)
+    modes = "; ".join(f"{SHORT_MODE_NAMES[m]} {row[m]:.2f} %" for m in MODES if row.get(m) is not None)
     return (f"The wheel's scale at the end of each run against the truth, mean |error|: as read {row['as_read']:.2f} "
             f"%; calibrated, {modes}.")
 
@@ -553,14 +554,13 @@ def table_two_markdown(doc: Mapping[str, Any], key: str = "weighted_ate_m") -> s
 def difference_sentence(doc: Mapping[str, Any], group: str) -> str:
     """The 90 % bootstrap intervals of the differences between the modes of one group, and whether each excludes 0."""
     diff = doc.get("weighted_ate_difference_interval_m", {}).get(group, {})
-    names = {"imu_we": "IMU+WE", "continuous": "continuous", "intermittent": "intermittent"}
     parts = []
     for a, b in DIFFERENCES:
         band = diff.get(f"{a}-{b}")
         if band is None or None in band:
             continue
         verdict = "excludes 0" if band[0] > 0 or band[1] < 0 else "includes 0"
-        parts.append(f"{names[a]} − {names[b]} [{band[0]:+.3f}, {band[1]:+.3f}] m ({verdict})")
+        parts.append(f"{SHORT_MODE_NAMES[a]} − {SHORT_MODE_NAMES[b]} [{band[0]:+.3f}, {band[1]:+.3f}] m ({verdict})")
     return ("90 % bootstrap intervals over the sequences: " + "; ".join(parts) + ".") if parts else ""
 
 

@@ -106,7 +106,8 @@ class FusionEstimator:
             return None
         accel, gyro = self._mount.imu_to_body(t_ns, accel, gyro)
         self._counters["imu_accepted"] += 1
-        self._slips.add_imu(t_ns, float(accel[0]))
+        if self.config.wheel_slip_detection:
+            self._slips.add_imu(t_ns, float(accel[0]))
         if self.config.wheel_scale_from_imu:
             self._speed_changes.add_imu(t_ns, float(accel[0]))
         if self._startup is not None:
