@@ -239,6 +239,8 @@ gpr_fusion:
     wheel_scale_imu_bias_walk: 0.001
     # leave out the wheel readings of a slip, found against the IMU (see slips.py): the wheel's change of speed over wheel_slip_window_s falls short of the IMU's integrated forward acceleration by more than wheel_slip_threshold_mps; counted as wheel_slipping on /diagnostics; default true
     wheel_slip_detection: true
+    # take a slip's onset back out of the graph: the readings from the start of the span that showed the slip to its detection went into wheel factors before the detector saw it; those factors are replaced in the next update by ones without them (see retraction.py); counted as wheel_retracted on /diagnostics; default true
+    wheel_slip_retract: true
     # shortfall of the wheel's speed change against the IMU's that starts a slip; the slip ends when the wheel is back within half of it of the speed the IMU carried forward [m/s]; range 0.0001..10.0; default 0.08
     wheel_slip_threshold_mps: 0.08
     # span over which the wheel's and the IMU's speed changes are compared (a slip's onset takes ~0.2 s) [s]; range 0.02..10.0; default 0.3

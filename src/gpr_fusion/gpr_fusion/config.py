@@ -203,6 +203,11 @@ class FusionConfig(Config):
         "speed over wheel_slip_window_s falls short of the IMU's integrated forward acceleration by more than "
         "wheel_slip_threshold_mps; counted as wheel_slipping on /diagnostics",
     )
+    wheel_slip_retract: bool = param(
+        True, "take a slip's onset back out of the graph: the readings from the start of the span that showed the "
+        "slip to its detection went into wheel factors before the detector saw it; those factors are replaced in "
+        "the next update by ones without them (see retraction.py); counted as wheel_retracted on /diagnostics",
+    )
     wheel_slip_threshold_mps: float = param(
         0.08, "shortfall of the wheel's speed change against the IMU's that starts a slip; the slip ends when the "
         "wheel is back within half of it of the speed the IMU carried forward", unit="m/s", lo=1e-4, hi=10.0,

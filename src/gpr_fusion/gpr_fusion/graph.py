@@ -3,7 +3,8 @@
 `FusionEstimator` is the front: it checks and orders the inputs and runs the parts, each in its own module:
 start-up (`startup`, `alignment`), the keyframe builder (`keyframes`, its trigger in `trigger`), the smoother window
 and the run's history (`window`), GPR attachment (`gpr_queue`) and estimate assembly (`assembly`); the wheel's slips
-(`slips`) and scale (`wheel_scale`, from the IMU's `speed_changes` and GPR), the published pose's continuity
+(`slips`, a slip's onset taken back by `retraction`) and scale (`wheel_scale`, from the IMU's `speed_changes` and
+GPR), the published pose's continuity
 (`continuity`) and the sensors' mounting (`mounting`) sit beside.
 No relinearization by default (`relinearize` turns it on); why, and what the window costs: docs/DESIGN.md,
 sections 2.7 and 4.8. `history()` stitches each keyframe's estimate as it left the window to the window's current
@@ -32,6 +33,7 @@ from gpr_fusion.gpr_queue import GprObservation, GprQueue
 from gpr_fusion.imu import ImuInterval, preintegration_params
 from gpr_fusion.keyframes import Keyframe, KeyframeStep, WheelQueue, interval_factors
 from gpr_fusion.mounting import Mounting
+from gpr_fusion.retraction import RecentWheelFactors, Retraction, WheelFactor
 from gpr_fusion.slips import SlipDetector
 from gpr_fusion.speed_changes import SpeedChanges
 from gpr_fusion.startup import Origin, StartupWindow, origin_at
@@ -88,6 +90,7 @@ class FusionEstimator:
         self._slips = SlipDetector(threshold_mps=c.wheel_slip_threshold_mps, window_s=c.wheel_slip_window_s,
                                    average_s=c.wheel_slip_average_s, max_s=c.wheel_slip_max_s,
                                    bias_window_s=c.wheel_slip_bias_window_s)
+        self._retracted_onset_ns: int | None = None
         self._begin_init()
 
     # ----------------------------------------------------------------------------- inputs
@@ -136,6 +139,9 @@ class FusionEstimator:
         if self.config.wheel_slip_detection and self._slips.slipping(t_ns, v):
             self._counters["wheel_slipping"] += 1
             self._speed_changes.slip(t_ns)
+            onset_ns = self._slips.onset_ns
+            if self.config.wheel_slip_retract and onset_ns != self._retracted_onset_ns:
+                self._retract_wheel(onset_ns)
             return False
         self._last_wheel = (t_ns, v)
         self._scale.add_wheel(t_ns, v)
@@ -258,6 +264,9 @@ class FusionEstimator:
         self._interval: ImuInterval | None = None
         self._state: Keyframe | None = None
         self._wheel = WheelQueue()
+        # the graph segment's recent wheel factors, and those to replace in the next update (`retraction`)
+        self._recent_wheel = RecentWheelFactors(keep_s=2.0 * (c.wheel_slip_window_s + c.wheel_slip_average_s))
+        self._retracting: list[Retraction] = []
         self._gpr = GprQueue(c)
         self._last_covs: tuple[np.ndarray, ...] | None = None
         self._trigger = KeyframeTrigger(
@@ -308,7 +317,8 @@ class FusionEstimator:
         pim, imu_gap = interval.close(t_ns, prev.pose.rotation())
         k = self._next_index
         self._next_index += 1
-        f = interval_factors(c, prev, k, t_ns, interval, pim, imu_gap, self._wheel, self._scale.scale)
+        scale = self._scale.scale
+        f = interval_factors(c, prev, k, t_ns, interval, pim, imu_gap, self._wheel, scale)
         if f.stationary is not None:
             self._counters[f.stationary] += 1
         t_s = self._window.stamp(t_ns)
@@ -319,18 +329,39 @@ class FusionEstimator:
             gpr = self._gpr.attach(f.graph, self._window.rows, t_ns)
             self._counters["gpr_used"] += gpr[0]
             self._counters["gpr_too_late"] += gpr[1]
+        # a factor to replace whose keyframes leave the window in this update stays (only with a lag under a second)
+        retractions = [r for r in self._retracting if self._window.holds(r.old.prev.index)]
+        self._retracting = []
+        first_replacement = f.graph.size()
+        for r in retractions:
+            f.graph.add(r.factor)
+            self._run.remove(r.old.recorded_at)
+        recorded_at = self._run.next_position()
         step = KeyframeStep(k, t_ns, t_s, reason, t_perf, held=interval.held,
                             mean_gyro_radps=interval.mean_gyro_radps(), interval_s=(t_ns - prev.t_ns) * 1e-9,
-                            imu_samples=interval.n_samples, imu_gap=imu_gap, wheel_samples=f.wheel_samples, gpr=gpr)
-        return self._commit(f.graph, f.values, step)
+                            imu_samples=interval.n_samples, imu_gap=imu_gap, wheel_samples=len(f.wheel_used), gpr=gpr)
+        update = self._commit(f.graph, f.values, step, remove=[r.old.slot for r in retractions])
+        if update is not None:  # keep where this update's wheel factors went, for a slip found later
+            slots = self._window.new_slots()
 
-    def _commit(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, step: KeyframeStep) -> Update | None:
-        """Solve with keyframe `step.k` added; publish its estimate, or reset on a failure."""
+            def placed(prev: Keyframe, index: int, stamp_ns: int, used: tuple, factor_scale: float, at: int) -> None:
+                where = None if recorded_at is None else recorded_at + at
+                self._recent_wheel.add(WheelFactor(prev, index, stamp_ns, used, factor_scale, slots[at], where))
+
+            placed(prev, k, t_ns, f.wheel_used, scale, f.wheel_at)
+            for j, r in enumerate(retractions):
+                placed(r.old.prev, r.old.k, r.old.t_ns, r.used, r.old.scale, first_replacement + j)
+        return update
+
+    def _commit(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, step: KeyframeStep,
+                remove: list[int] | None = None) -> Update | None:
+        """Solve with keyframe `step.k` added (and the factors in the slots `remove` taken out); publish its
+        estimate, or reset on a failure."""
         c = self.config
         self._run.add(graph, values, step.k, step.t_ns)
         carried = self._last_covs if c.compute_covariance and step.gpr[0] > 0 else None
         try:
-            sol = self._window.update(graph, values, step.k, step.t_s, carried)
+            sol = self._window.update(graph, values, step.k, step.t_s, carried, remove)
         except Exception as exc:  # any gtsam failure resets the graph instead of killing the node
             self._reset(f"gtsam {type(exc).__name__}: {exc}", step.t_ns, restart=False)
             return None
@@ -353,6 +384,16 @@ class FusionEstimator:
         self._gpr_dropped_since_update = 0
         self._last_estimate, self._last_stats, self._last_output_ns = estimate, stats, step.t_ns
         return Update(estimate, stats)
+
+    def _retract_wheel(self, since_ns: int) -> None:
+        """A slip whose span began at `since_ns`: its readings leave the queue now and the recent wheel factors in
+        the next update (`retraction`)."""
+        self._retracted_onset_ns = since_ns
+        if self._startup is not None:
+            return
+        retractions = self._recent_wheel.retract(since_ns, self.config)
+        self._retracting.extend(retractions)
+        self._counters["wheel_retracted"] += self._wheel.drop_from(since_ns) + sum(r.taken_back for r in retractions)
 
     def _reset(self, reason: str, t_ns: int, *, restart: bool) -> None:
         self._counters["resets"] += 1

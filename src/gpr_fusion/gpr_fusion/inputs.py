@@ -76,7 +76,8 @@ def check_gpr(
 #: Every counter the estimator keeps (the node publishes them on /diagnostics):
 #: `<stream>_accepted` / `_rejected_<reason>` per input; `imu_late`, `wheel_late`: stamped at or
 #: before the last keyframe (after a timer keyframe, or arriving after their keyframe was made);
-#: `wheel_slipping`: accepted wheel readings left out as a slip (`slips`);
+#: `wheel_slipping`: accepted wheel readings left out as a slip (`slips`); `wheel_retracted`: readings of a
+#: slip's onset taken back out of the graph after it (`retraction`);
 #: `gpr_used` (a factor), `gpr_too_late` (its keyframes already marginalised), `gpr_dropped`
 #: (while initialising, over `gpr_max_pending`, or pending at a reset), `gpr_disabled`
 #: (`use_gpr` false); keyframes made, by the timer, over an IMU gap; graph resets.
@@ -95,6 +96,7 @@ COUNTER_NAMES: tuple[str, ...] = (
     "imu_late",
     "wheel_late",
     "wheel_slipping",
+    "wheel_retracted",
     "gpr_used",
     "gpr_too_late",
     "gpr_dropped",

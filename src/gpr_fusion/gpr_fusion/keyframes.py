@@ -73,6 +73,12 @@ class WheelQueue:
         speeds = [w[1] for w in self.samples if t0_ns < w[0] <= t1_ns]
         return len(speeds) >= 2 and max(abs(v) for v in speeds) <= still_speed_mps
 
+    def drop_from(self, t_ns: int) -> int:
+        """Drop the samples at or after `t_ns`; how many."""
+        n = len(self.samples)
+        self.samples = [w for w in self.samples if w[0] < t_ns]
+        return n - len(self.samples)
+
     def take_until(self, t_ns: int) -> list[tuple[int, float, float]]:
         """The samples up to `t_ns`, removed from the queue."""
         used = [w for w in self.samples if w[0] <= t_ns]
@@ -131,13 +137,14 @@ def stationary_bias_factor(
 
 @dataclass(frozen=True)
 class IntervalFactors:
-    """The factors and initial values of one keyframe interval; `wheel_samples`: the wheel samples it used;
-    `stationary`: the counter of its zero-rate update ("stationary_updates" or "stationary_skipped_rate"), or
-    None when the wheel did not stand through the interval."""
+    """The factors and initial values of one keyframe interval; `wheel_used`: the wheel samples its wheel factor
+    averaged, `wheel_at`: that factor's position in `graph`; `stationary`: the counter of its zero-rate update
+    ("stationary_updates" or "stationary_skipped_rate"), or None when the wheel did not stand through the interval."""
 
     graph: gtsam.NonlinearFactorGraph
     values: gtsam.Values
-    wheel_samples: int
+    wheel_used: tuple[tuple[int, float, float], ...]
+    wheel_at: int
     stationary: str | None
 
 
@@ -150,6 +157,7 @@ def interval_factors(
     graph, values = imu_step(prev, k, pim)
     standing = c.stationary_gyro_bias and wheel.standing_between(prev.t_ns, t_ns, c.still_speed_mps)
     used = wheel.take_until(t_ns)
+    wheel_at = graph.size()
     add_wheel_factor(graph, c, used, prev, k, t_ns, scale)
     stationary = None
     if standing and not imu_gap and interval.n_samples >= 2:
@@ -157,4 +165,4 @@ def interval_factors(
         stationary = "stationary_updates" if factor is not None else "stationary_skipped_rate"
         if factor is not None:
             graph.add(factor)
-    return IntervalFactors(graph, values, len(used), stationary)
+    return IntervalFactors(graph, values, tuple(used), wheel_at, stationary)

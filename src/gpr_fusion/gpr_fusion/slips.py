@@ -18,7 +18,8 @@ every reading is held back until the wheel's mean is back within ``threshold_mps
 the span's start (the IMU's integrated speed drifts; beyond that the wheel is trusted again). Bounded cost: O(1)
 per sample and the IMU samples of `bias_window_s`. Where the IMU does not cover the span (at start-up, or a gap in
 it longer than `average_s`, across which nothing is integrated) nothing is judged and a slip ends: the wheel is then
-all the graph has.
+all the graph has. The readings from the span's start (`onset_ns`) to the first flag are already in the graph when
+it flags; the estimator takes them back out (`retraction`).
 
 Readings arrive in stamp order with the IMU's (the estimator's order). Stamps are int ns.
 """
@@ -53,6 +54,11 @@ class SlipDetector:
         self._wheel: deque[tuple[int, float]] = deque()  # (t_ns, v) of the last window and averaging span
         # where the slip's span began: (t_ns, wheel speed, IMU dv there, direction of travel +-1)
         self._slip: tuple[int, float, float, int] | None = None
+
+    @property
+    def onset_ns(self) -> int | None:
+        """Where the current slip's span began (its readings from there on belong to it), None outside a slip."""
+        return self._slip[0] if self._slip is not None else None
 
     def add_imu(self, t_ns: int, f_forward_mps2: float) -> None:
         """One IMU sample: the specific force along the body's forward axis [m/s^2]."""

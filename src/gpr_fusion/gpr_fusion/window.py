@@ -109,6 +109,15 @@ class RunHistory:
             self.values.insert(values)
             self.keyframes.append((k, t_ns))
 
+    def next_position(self) -> int | None:
+        """Where the next recorded factor will be in `factors`; None when not recording."""
+        return self.factors.size() if self.record else None
+
+    def remove(self, position: int | None) -> None:
+        """Drop the recorded factor at `position` (its slot stays empty; gtsam skips it)."""
+        if position is not None:
+            self.factors.remove(position)
+
 
 class SmootherWindow:
     """The fixed-lag smoother of one graph segment and the (t_ns, index, smoother stamp) of its keyframes, oldest
@@ -134,15 +143,16 @@ class SmootherWindow:
 
     def update(
         self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, k: int, t_s: float,
-        carried_covs: tuple[np.ndarray, ...] | None,
+        carried_covs: tuple[np.ndarray, ...] | None, remove: list[int] | None = None,
     ) -> Solution:
-        """Add keyframe k's factors and values and solve; raises what gtsam raises.
+        """Add keyframe k's factors and values, remove the factors in the slots `remove`, and solve; raises what
+        gtsam raises.
 
         With `carried_covs` (after a late GPR factor: the newest state sits deep in the Bayes tree and its marginal
         costs a long walk) those stand in for the marginals until the next update.
         """
         s = self.smoother
-        s.update(graph, values, {X(k): t_s, V(k): t_s, B(k): t_s})
+        s.update(graph, values, {X(k): t_s, V(k): t_s, B(k): t_s}, remove or [])
         pose = s.calculateEstimatePose3(X(k))
         velocity = np.asarray(s.calculateEstimateVector(V(k)))
         bias = s.calculateEstimateConstantBias(B(k))
@@ -154,6 +164,14 @@ class SmootherWindow:
             blocks = ((X(k), X(k)), (X(k), V(k)), (V(k), V(k)), (B(k), B(k)))
             covs = tuple(joint.at(a, b) for a, b in blocks)
         return Solution(pose, velocity, bias, covs, carried=carried_covs is not None)
+
+    def new_slots(self) -> list[int]:
+        """The slots in iSAM2's factor list of the last update's factors, in the order of its graph."""
+        return list(self.smoother.getISAM2Result().getNewFactorsIndices())
+
+    def holds(self, index: int) -> bool:
+        """Whether keyframe `index` is still in the window."""
+        return bool(self.rows) and self.rows[0][1] <= index
 
     def pose(self, index: int) -> gtsam.Pose3:
         return self.smoother.calculateEstimatePose3(X(index))
