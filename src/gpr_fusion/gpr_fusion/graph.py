@@ -336,21 +336,17 @@ class FusionEstimator:
         for r in retractions:
             f.graph.add(r.factor)
             self._run.remove(r.old.recorded_at)
-        recorded_at = self._run.next_position()
+        recorded_at = self._run.factors.size()  # where this update's factors go in the recorded graph
         step = KeyframeStep(k, t_ns, t_s, reason, t_perf, held=interval.held,
                             mean_gyro_radps=interval.mean_gyro_radps(), interval_s=(t_ns - prev.t_ns) * 1e-9,
                             imu_samples=interval.n_samples, imu_gap=imu_gap, wheel_samples=len(f.wheel_used), gpr=gpr)
         update = self._commit(f.graph, f.values, step, remove=[r.old.slot for r in retractions])
-        if update is not None:  # keep where this update's wheel factors went, for a slip found later
+        if update is not None:  # where this update's wheel factors went, for a slip found later
             slots = self._window.new_slots()
-
-            def placed(prev: Keyframe, index: int, stamp_ns: int, used: tuple, factor_scale: float, at: int) -> None:
-                where = None if recorded_at is None else recorded_at + at
-                self._recent_wheel.add(WheelFactor(prev, index, stamp_ns, used, factor_scale, slots[at], where))
-
-            placed(prev, k, t_ns, f.wheel_used, scale, f.wheel_at)
-            for j, r in enumerate(retractions):
-                placed(r.old.prev, r.old.k, r.old.t_ns, r.used, r.old.scale, first_replacement + j)
+            self._recent_wheel.add(WheelFactor(prev, k, t_ns, f.wheel_used, scale, slots[f.wheel_at],
+                                               recorded_at + f.wheel_at))
+            for n, r in enumerate(retractions, start=first_replacement):
+                self._recent_wheel.add(r.placed(slots[n], recorded_at + n))
         return update
 
     def _commit(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, step: KeyframeStep,

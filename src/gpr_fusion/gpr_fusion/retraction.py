@@ -15,6 +15,7 @@ smoother's window seconds, so a factor to replace is always still in the window 
 
 from __future__ import annotations
 
+import dataclasses
 from collections import deque
 from dataclasses import dataclass
 
@@ -31,7 +32,7 @@ Reading = tuple[int, float, float]
 class WheelFactor:
     """The wheel factor of the keyframe interval (`prev`, keyframe `k` at `t_ns`] as it is in the smoother: the
     readings it averaged, the wheel scale it applied, its slot in the smoother's factor list and its position in the
-    run's recorded graph (None when the run is not recorded)."""
+    run's recorded graph (unused when the run is not recorded)."""
 
     prev: Keyframe
     k: int
@@ -39,7 +40,7 @@ class WheelFactor:
     used: tuple[Reading, ...]
     scale: float
     slot: int
-    recorded_at: int | None
+    recorded_at: int
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,10 @@ class Retraction:
     def taken_back(self) -> int:
         """How many of `old`'s readings the replacement leaves out."""
         return len(self.old.used) - len(self.used)
+
+    def placed(self, slot: int, recorded_at: int) -> WheelFactor:
+        """The replacement as it is in the smoother once added."""
+        return dataclasses.replace(self.old, used=self.used, slot=slot, recorded_at=recorded_at)
 
 
 class RecentWheelFactors:

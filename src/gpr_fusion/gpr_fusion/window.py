@@ -109,13 +109,9 @@ class RunHistory:
             self.values.insert(values)
             self.keyframes.append((k, t_ns))
 
-    def next_position(self) -> int | None:
-        """Where the next recorded factor will be in `factors`; None when not recording."""
-        return self.factors.size() if self.record else None
-
-    def remove(self, position: int | None) -> None:
+    def remove(self, position: int) -> None:
         """Drop the recorded factor at `position` (its slot stays empty; gtsam skips it)."""
-        if position is not None:
+        if self.record:
             self.factors.remove(position)
 
 
