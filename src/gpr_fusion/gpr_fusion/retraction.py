@@ -15,9 +15,8 @@ smoother's window seconds, so a factor to replace is always still in the window 
 
 from __future__ import annotations
 
-import dataclasses
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import gtsam
 
@@ -58,11 +57,11 @@ class Retraction:
 
     def placed(self, slot: int, recorded_at: int) -> WheelFactor:
         """The replacement as it is in the smoother once added."""
-        return dataclasses.replace(self.old, used=self.used, slot=slot, recorded_at=recorded_at)
+        return replace(self.old, used=self.used, slot=slot, recorded_at=recorded_at)
 
 
 class RecentWheelFactors:
-    """The wheel factors of the keyframes within `keep_s` of the newest one, oldest first."""
+    """The wheel factors of the keyframes within `keep_s` of the newest one, in the order they went in."""
 
     def __init__(self, keep_s: float) -> None:
         self.keep_ns = int(round(keep_s * 1e9))
