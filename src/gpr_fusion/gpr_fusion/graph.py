@@ -4,8 +4,7 @@
 start-up (`startup`, `alignment`), the keyframe builder (`keyframes`, its trigger in `trigger`), the smoother window
 and the run's history (`window`), GPR attachment (`gpr_queue`) and estimate assembly (`assembly`); the wheel's slips
 (`slips`, a slip's onset taken back by `retraction`) and scale (`wheel_scale`, from the IMU's `speed_changes` and
-GPR), the published pose's continuity
-(`continuity`) and the sensors' mounting (`mounting`) sit beside.
+GPR), the published pose's continuity (`continuity`) and the sensors' mounting (`mounting`) sit beside.
 No relinearization by default (`relinearize` turns it on); why, and what the window costs: docs/DESIGN.md,
 sections 2.7 and 4.8. `history()` stitches each keyframe's estimate as it left the window to the window's current
 one; offline, `gpr_fusion.batch` solves every recorded factor of the run instead.
@@ -90,7 +89,7 @@ class FusionEstimator:
         self._slips = SlipDetector(threshold_mps=c.wheel_slip_threshold_mps, window_s=c.wheel_slip_window_s,
                                    average_s=c.wheel_slip_average_s, max_s=c.wheel_slip_max_s,
                                    bias_window_s=c.wheel_slip_bias_window_s)
-        self._retracted_onset_ns: int | None = None
+        self._retract = c.wheel_slip_detection and c.wheel_slip_retract
         self._begin_init()
 
     # ----------------------------------------------------------------------------- inputs
@@ -139,9 +138,8 @@ class FusionEstimator:
         if self.config.wheel_slip_detection and self._slips.slipping(t_ns, v):
             self._counters["wheel_slipping"] += 1
             self._speed_changes.slip(t_ns)
-            onset_ns = self._slips.onset_ns
-            if self.config.wheel_slip_retract and onset_ns != self._retracted_onset_ns:
-                self._retract_wheel(onset_ns)
+            if self._retract and self._slips.began:
+                self._retract_wheel(self._slips.onset_ns)
             return False
         self._last_wheel = (t_ns, v)
         self._scale.add_wheel(t_ns, v)
@@ -341,7 +339,7 @@ class FusionEstimator:
                             mean_gyro_radps=interval.mean_gyro_radps(), interval_s=(t_ns - prev.t_ns) * 1e-9,
                             imu_samples=interval.n_samples, imu_gap=imu_gap, wheel_samples=len(f.wheel_used), gpr=gpr)
         update = self._commit(f.graph, f.values, step, remove=[r.old.slot for r in retractions])
-        if update is not None:  # where this update's wheel factors went, for a slip found later
+        if update is not None and self._retract:  # where this update's wheel factors went, for a slip found later
             slots = self._window.new_slots()
             self._recent_wheel.add(WheelFactor(prev, k, t_ns, f.wheel_used, scale, slots[f.wheel_at],
                                                recorded_at + f.wheel_at))
@@ -384,7 +382,6 @@ class FusionEstimator:
     def _retract_wheel(self, since_ns: int) -> None:
         """A slip whose span began at `since_ns`: its readings leave the queue now and the recent wheel factors in
         the next update (`retraction`)."""
-        self._retracted_onset_ns = since_ns
         if self._startup is not None:
             return
         retractions = self._recent_wheel.retract(since_ns, self.config)

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import gtsam
@@ -100,15 +101,13 @@ def imu_step(prev: Keyframe, k: int, pim: gtsam.PreintegratedCombinedMeasurement
     return graph, values
 
 
-def add_wheel_factor(
-    graph: gtsam.NonlinearFactorGraph, c: FusionConfig, used: list[tuple[int, float, float]],
-    prev: Keyframe, k: int, t_ns: int, scale: float,
-) -> None:
+def interval_wheel_factor(
+    c: FusionConfig, used: Sequence[tuple[int, float, float]], prev: Keyframe, k: int, t_ns: int, scale: float,
+) -> gtsam.CustomFactor:
     """The wheel factor of the interval (prev, k] from its wheel samples, or the non-holonomic rows without any."""
     if not used:
         sigmas = np.array([c.wheel_lateral_sigma_mps, c.wheel_vertical_sigma_mps])
-        graph.add(non_holonomic_factor(X(k), V(k), sigmas))
-        return
+        return non_holonomic_factor(X(k), V(k), sigmas)
     n = len(used)
     t_mean_ns = prev.t_ns + sum(w[0] - prev.t_ns for w in used) // n
     alpha = interpolation_alpha(t_mean_ns, prev.t_ns, t_ns)
@@ -117,7 +116,7 @@ def add_wheel_factor(
                     c.wheel_forward_sigma_min_mps)
     sigmas = np.array([sigma_fwd, c.wheel_lateral_sigma_mps, c.wheel_vertical_sigma_mps])
     v_wheel = scale * sum(w[1] for w in used) / n
-    graph.add(wheel_factor((X(prev.index), X(k)), (V(prev.index), V(k)), alpha, v_wheel, sigmas))
+    return wheel_factor((X(prev.index), X(k)), (V(prev.index), V(k)), alpha, v_wheel, sigmas)
 
 
 def stationary_bias_factor(
@@ -158,7 +157,7 @@ def interval_factors(
     standing = c.stationary_gyro_bias and wheel.standing_between(prev.t_ns, t_ns, c.still_speed_mps)
     used = wheel.take_until(t_ns)
     wheel_at = graph.size()
-    add_wheel_factor(graph, c, used, prev, k, t_ns, scale)
+    graph.add(interval_wheel_factor(c, used, prev, k, t_ns, scale))
     stationary = None
     if standing and not imu_gap and interval.n_samples >= 2:
         factor = stationary_bias_factor(c, prev, k, interval, (t_ns - prev.t_ns) * 1e-9)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 import gtsam
 
 from gpr_fusion.config import FusionConfig
-from gpr_fusion.keyframes import Keyframe, add_wheel_factor
+from gpr_fusion.keyframes import Keyframe, interval_wheel_factor
 
 #: A wheel reading as the keyframe builder keeps it: (t_ns, forward speed m/s, variance (m/s)^2).
 Reading = tuple[int, float, float]
@@ -87,8 +87,6 @@ class RecentWheelFactors:
                 keep.append(f)
                 continue
             used = tuple(w for w in f.used if w[0] < since_ns)
-            graph = gtsam.NonlinearFactorGraph()
-            add_wheel_factor(graph, config, list(used), f.prev, f.k, f.t_ns, f.scale)
-            out.append(Retraction(f, graph.at(0), used))
+            out.append(Retraction(f, interval_wheel_factor(config, used, f.prev, f.k, f.t_ns, f.scale), used))
         self._factors = keep
         return out

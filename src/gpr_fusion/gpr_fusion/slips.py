@@ -54,6 +54,7 @@ class SlipDetector:
         self._wheel: deque[tuple[int, float]] = deque()  # (t_ns, v) of the last window and averaging span
         # where the slip's span began: (t_ns, wheel speed, IMU dv there, direction of travel +-1)
         self._slip: tuple[int, float, float, int] | None = None
+        self.began = False  # the last reading judged was the first of a slip
 
     @property
     def onset_ns(self) -> int | None:
@@ -92,7 +93,9 @@ class SlipDetector:
         return dv[i - 1] + w * (dv[i] - dv[i - 1])
 
     def slipping(self, t_ns: int, v_mps: float) -> bool:
-        """One wheel reading [m/s]: True when it belongs to a slip (leave it out)."""
+        """One wheel reading [m/s]: True when it belongs to a slip (leave it out); `began` says whether it is the
+        slip's first."""
+        self.began = False
         self._wheel.append((t_ns, float(v_mps)))
         while self._wheel[0][0] <= t_ns - self.window_ns - self.average_ns:
             self._wheel.popleft()
@@ -111,6 +114,7 @@ class SlipDetector:
             if direction == 0 or shortfall >= -self.threshold_mps:
                 return False
             self._slip = (then_ns, v_then, dv_then, direction)
+            self.began = True
         t0, v0, dv0, direction = self._slip
         expected = v0 + self._dv_at(now_ns) - dv0
         if direction * (v_now - expected) >= -0.5 * self.threshold_mps or t_ns - t0 > self.max_ns:
