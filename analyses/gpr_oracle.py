@@ -16,8 +16,10 @@ over the noise, reported with its own mean squared error: what any pair reader c
 skips it). Three reference rows bound the
 wheel's share of the drift: IMU+WE with the wheel's (hidden, synthetic) radius error removed, with its
 readings during the slip episodes dropped (what a slip detector that knew every slip would leave), and
-with the wheel reading the true forward speed.
-Prints Weighted-ATE per site and overall and writes every number to ``--out``.
+with the wheel reading the true forward speed. ``--gyro-noise-scale F`` runs every row with the gyro's white noise
+times F (from the truth; `_quieter_gyro`): how much of what is left is the heading the gyro gives.
+Prints Weighted-ATE per site and overall, the published (fixed-lag) trajectory's overall and on how many sequences
+the final one is above it, and writes every number to ``--out``.
 One fusion run per sequence at a time: ~3 s each on this machine.
 """
 
@@ -97,6 +99,22 @@ def _wheel_corrected(prepared, how: str) -> object:  # noqa: ANN001 - gpr_eval.p
     return dataclasses.replace(prepared, streams=dataclasses.replace(s, wheel_v_mps=v))
 
 
+def _quieter_gyro(prepared, scale: float) -> object:  # noqa: ANN001 - gpr_eval.pipeline.PreparedSequence
+    """The sequence with its gyro's white noise times ``scale``, from the synthetic truth: each sample is the true
+    rate plus the true bias plus ``scale`` times what the recorded sample has beyond those two. The bias and its
+    drift, and every other stream, stay as recorded."""
+    import numpy as np
+
+    from gpr_sim.truth import load_truth
+
+    truth = load_truth(prepared.folder)
+    s = prepared.streams
+    clean = np.stack([np.interp(s.imu_t_ns, truth.t_ns, truth.omega_body_radps[:, j] + truth.gyro_bias_radps[:, j])
+                      for j in range(3)], axis=1)
+    gyro = clean + scale * (s.gyro_radps - clean)
+    return dataclasses.replace(prepared, streams=dataclasses.replace(s, gyro_radps=gyro))
+
+
 def _reference_config(base, how: str):  # noqa: ANN001, ANN202 - PipelineConfig
     """The graph a reference row runs: ``base``, except that the exact wheel is taken as read, as the evaluation's
     ceiling takes it (`PipelineConfig.fusion_for`)."""
@@ -137,14 +155,17 @@ def _ideal_reading(prepared: list) -> dict[str, float]:
 def _run(prepared: list, config, mode: str) -> dict:  # noqa: ANN001 - PipelineConfig
     from gpr_eval.pipeline import evaluate_prepared
 
-    ates, per_seq, resets = [], {}, 0
+    ates, published, per_seq, resets = [], [], {}, 0
     for p in prepared:
         r = evaluate_prepared(p, config, modes=(mode,))
         m = r.modes[mode]
         ates.append((p.site, m.ate.ate_m, p.length_m))
-        per_seq[p.name] = round(float(m.ate.ate_m), 4)
+        published.append((p.site, m.ate_causal.ate_m, p.length_m))
+        per_seq[p.name] = {"final": round(float(m.ate.ate_m), 4), "published": round(float(m.ate_causal.ate_m), 4)}
         resets += m.run.counters["resets"]
-    return {"weighted_ate_m": _weighted(ates), "sequences": per_seq, "resets": resets}
+    above = sum(final[1] > pub[1] for final, pub in zip(ates, published, strict=True))
+    return {"weighted_ate_m": _weighted(ates), "published_weighted_ate_m": _weighted(published),
+            "final_above_published": above, "sequences": per_seq, "resets": resets}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -161,6 +182,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-network", action="store_true", help="skip the network rows")
     parser.add_argument("--no-reference", action="store_true", help="skip the wheel-corrected reference rows")
     parser.add_argument("--no-ideal", action="store_true", help="skip the rows of the best reader of a pair")
+    parser.add_argument("--gyro-noise-scale", type=float, default=1.0, metavar="F",
+                        help="every row with the gyro's white noise times F, and the graph told so (its "
+                        "imu_gyro_noise_density times F): the share of the error that is the gyro's heading (default "
+                        "1, the gyro as recorded)")
     parser.add_argument("--split", choices=("val", "test"), default="test", help="benchmark split (default test)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"))
     parser.add_argument("--cache", type=Path, default=Path("/tmp/gpr_oracle_prepared.pkl"))
@@ -172,6 +197,8 @@ def main(argv: list[str] | None = None) -> None:
     from gpr_fusion import FusionConfig
 
     prepared = _prepared(_split_folders(args.data_dir, args.split), args.cache)
+    if args.gyro_noise_scale != 1.0:
+        prepared = [_quieter_gyro(p, args.gyro_noise_scale) for p in prepared]
     rows: list[dict] = []
 
     def row(graph: str, source: str, mode: str, result: dict, **extra: float) -> None:
@@ -179,11 +206,14 @@ def main(argv: list[str] | None = None) -> None:
         w = result["weighted_ate_m"]
         label = " ".join(f"{k}={v:g}" for k, v in extra.items())
         print(f"{graph:<10} {source:<8} {mode:<13} {label:<22} overall {w['overall']:.3f}  "
-              + "  ".join(f"{s} {w[s]:.3f}" for s in SITES if s in w) + f"  resets {result['resets']}", flush=True)
+              + "  ".join(f"{s} {w[s]:.3f}" for s in SITES if s in w) + f"  resets {result['resets']}"
+              + f"  published {result['published_weighted_ate_m']['overall']:.3f}, final above it "
+              f"{result['final_above_published']} of {len(result['sequences'])}", flush=True)
 
     for text in args.graph or ["default:"]:
         graph, fields = _parse_graph(text)
         fusion = FusionConfig().replace(**fields)
+        fusion = fusion.replace(imu_gyro_noise_density=fusion.imu_gyro_noise_density * args.gyro_noise_scale)
         t0 = time.perf_counter()
         base = PipelineConfig(fusion=fusion)
         row(graph, "-", "imu_we", _run(prepared, base, "imu_we"))
@@ -211,7 +241,7 @@ def main(argv: list[str] | None = None) -> None:
                     row(graph, source, "continuous", _run(prepared, PipelineConfig(eval=ev, fusion=fusion),
                                                            "continuous"), bias=bias, noise_m=noise)
         print(f"({graph}: {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
-    args.out.write_text(json.dumps({"rows": rows}, indent=1))
+    args.out.write_text(json.dumps({"gyro_noise_scale": args.gyro_noise_scale, "rows": rows}, indent=1))
     print(f"wrote {args.out}")
 
 

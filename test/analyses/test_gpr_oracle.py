@@ -1,5 +1,6 @@
 """analyses/gpr_oracle.py: graph variants from the command line, Weighted-ATE per site, and on a 40 s generated
-sequence the reference rows (the wheel corrected), an exact oracle against IMU+WE, and the ideal reader's reading."""
+sequence the reference rows (the wheel corrected), an exact oracle against IMU+WE, the ideal reader's reading and
+the quieter gyro."""
 
 from __future__ import annotations
 
@@ -68,9 +69,32 @@ def test_the_slip_reference_drops_the_wheel_readings_inside_each_slip_span_and_k
     assert set(oracle.WHEEL_REFERENCES) == {"scale", "slips", "exact"}
 
 
+@pytest.mark.slow
+def test_a_quieter_gyro_keeps_the_true_rate_and_bias_and_scales_only_what_the_recording_adds(oracle, tmp_path):
+    from gpr_eval.pipeline import prepare_sequence
+    from gpr_sim import SimConfig, simulate_to
+    from gpr_sim.truth import load_truth
+
+    folder = simulate_to(tmp_path, SimConfig(site="gates_g", seed=5, duration_s=20.0))
+    prepared = prepare_sequence(folder, odometry=False, variants=())
+    truth, recorded = load_truth(folder), prepared.streams
+    clean = np.stack([np.interp(recorded.imu_t_ns, truth.t_ns, truth.omega_body_radps[:, j]
+                                + truth.gyro_bias_radps[:, j]) for j in range(3)], axis=1)
+    noise = recorded.gyro_radps - clean
+    # the recording is the truth plus the white noise of the generator's gyro (2.28e-3 rad/s/sqrt(Hz) at 200 Hz)
+    assert np.std(noise) == pytest.approx(2.28e-3 * np.sqrt(200.0), rel=0.05)
+    same = oracle._quieter_gyro(prepared, 1.0).streams
+    np.testing.assert_allclose(same.gyro_radps, recorded.gyro_radps, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(oracle._quieter_gyro(prepared, 0.0).streams.gyro_radps, clean, rtol=0, atol=1e-15)
+    tenth = oracle._quieter_gyro(prepared, 0.1).streams
+    np.testing.assert_allclose(tenth.gyro_radps - clean, 0.1 * noise, rtol=0, atol=1e-15)
+    assert np.array_equal(tenth.accel_mps2, recorded.accel_mps2) and np.array_equal(tenth.imu_t_ns, recorded.imu_t_ns)
+    assert np.array_equal(tenth.wheel_v_mps, recorded.wheel_v_mps)
+
+
 def test_its_help_names_the_oracle_grid_and_the_graph_variants(run_analysis):
     result = run_analysis("gpr_oracle", "--help")
     assert result.returncode == 0, result.stderr
     for option in ("--biases", "--noises", "--graph NAME:FIELD=VALUE,...", "--split {val,test}", "--data-dir",
-                   "--oracle-variance {claimed,calibrated}", "--no-ideal"):
+                   "--oracle-variance {claimed,calibrated}", "--no-ideal", "--gyro-noise-scale F"):
         assert option in result.stdout
