@@ -585,6 +585,23 @@ def gain_line(doc: Mapping[str, Any]) -> str:
     return line
 
 
+def above_imu_we_line(doc: Mapping[str, Any]) -> str:
+    """One sentence: per GPR mode and the exact-GPR ceiling, on how many sequences the final trajectory's ATE is above
+    IMU+WE's, and by how much at most."""
+    parts = []
+    for mode, name in (*((m, SHORT_MODE_NAMES[m]) for m in GPR_MODES), ("oracle_gpr", "exact GPR (the ceiling)")):
+        pairs = [(e["ate_m"].get(mode), e["ate_m"].get("imu_we")) for e in doc.get("sequences", [])]
+        pairs = [(a, b) for a, b in pairs if a is not None and b]
+        if not pairs:
+            continue
+        above = [100.0 * (a / b - 1.0) for a, b in pairs if a > b]
+        worst = f" (by at most {max(above):.1f} %)" if above else ""
+        parts.append(f"{name} on {len(above)} of {len(pairs)}{worst}")
+    if not parts:
+        return ""
+    return "Sequences whose final ATE is above IMU+WE's: " + "; ".join(parts) + "."
+
+
 def ordering_paragraphs(doc: Mapping[str, Any]) -> list[str]:
     """One paragraph per group: does intermittent < continuous < IMU+WE hold, and the figures behind it."""
     weighted, order = doc.get("weighted_ate_m", {}), doc.get("ordering", {})
@@ -809,7 +826,7 @@ def render_markdown(doc: Mapping[str, Any]) -> str:
                   "ATE per trajectory after SE(3) alignment to the total-station track (final trajectory: the batch "
                   "solve of every factor of the run), "
                   "weighted by trajectory length (paper eq. 7).",
-                  table_two_markdown(doc, "weighted_ate_m"), gain_line(doc),
+                  table_two_markdown(doc, "weighted_ate_m"), gain_line(doc), above_imu_we_line(doc),
                   "As published at each update (what `/odometry` carries; the paper columns repeat its Table II):",
                   table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc),
                   wheel_scale_line(doc)),
@@ -853,7 +870,7 @@ def readme_markdown(doc: Mapping[str, Any], *, command: str, image: str | None =
         *_section("**The gates against the test labels** (precision / recall; label: OdomNet's error below the "
                   "saliency label threshold)", classifier_markdown(doc)),
         *_section("**Table II: Weighted-ATE [m]** (final trajectory: the batch solve of every factor of the run)",
-                  table_two_markdown(doc), gain_line(doc)),
+                  table_two_markdown(doc), gain_line(doc), above_imu_we_line(doc)),
         *_section("**As published at each update** (what `/odometry` carries)",
                   table_two_markdown(doc, "weighted_ate_causal_m"), steps_line(doc), nees_line(doc),
                   wheel_scale_line(doc)),

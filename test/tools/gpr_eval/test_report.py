@@ -11,6 +11,7 @@ from gpr_eval.config import MODES, REFERENCE_MODES
 from gpr_eval.errors import ResultsError
 from gpr_eval.report import (
     PAPER_TABLE_TWO,
+    above_imu_we_line,
     build_results,
     difference_sentence,
     gain_captured,
@@ -178,6 +179,15 @@ def test_the_reading_diagnostics_are_computed_from_the_pairs_by_their_definition
     model = doc["displacement_rmse_cm"]["overall"]["model_based"]
     err = (p.reader_signed_m("model_based") - p.true_m)[p.valid]
     assert model["rmse_cm"] == pytest.approx(100 * np.sqrt(np.mean(err**2)), rel=1e-5)
+
+
+def test_the_above_imu_we_line_counts_each_gpr_mode_and_the_ceiling_per_sequence_with_the_worst_excess():
+    a = entry("a", "nsh_b", 100.0, {"imu_we": 0.5, "continuous": 0.55, "intermittent": 0.45, "oracle_gpr": 0.4})
+    b = entry("b", "nsh_h", 100.0, {"imu_we": 0.2, "continuous": 0.21, "intermittent": 0.2, "oracle_gpr": None})
+    line = above_imu_we_line({"sequences": [a, b]})
+    assert line == ("Sequences whose final ATE is above IMU+WE's: continuous on 2 of 2 (by at most 10.0 %); "
+                    "intermittent on 0 of 2; exact GPR (the ceiling) on 0 of 1.")
+    assert above_imu_we_line({"sequences": [entry("c", "nsh_b", 1.0, {"imu_we": 0.5})]}) == ""
 
 
 def test_the_steps_line_counts_every_run_and_where_final_is_worse_than_published():
