@@ -22,7 +22,7 @@ def _slip(motion, start_s: float, length_s: float, ratio: float, ramp_s: float =
     return ratio * np.minimum(np.clip((t - start_s) / ramp_s, 0, 1), np.clip((start_s + length_s - t) / ramp_s, 0, 1))
 
 
-def _slipping(synth, motion, *episodes: tuple[float, float, float]):
+def _slipping(motion, *episodes: tuple[float, float, float]):
     """`motion` with a wheel that reads (1 - slip) of the speed over each (start_s, length_s, ratio)."""
     slip = np.maximum.reduce([_slip(motion, *e) for e in episodes])
     return dataclasses.replace(motion, speed_mps=motion.speed_mps * (1.0 - slip))
@@ -71,13 +71,11 @@ def test_only_the_factors_within_keep_s_of_the_newest_are_kept():
     for index in range(1, 9):
         recent.add(_factor(index, [(index * S_NS // 10, 0.5)], slot=index))
     assert len(recent) == 3  # 0.6, 0.7 and 0.8 s
-    recent.clear()
-    assert len(recent) == 0
 
 
 def test_a_slips_onset_is_taken_back_out_of_the_graph_and_the_run_ends_closer_to_the_truth(synth):
     motion = synth.synthesize([(2.0, 0.0, 0.0), (2.0, 0.3, 0.0), (26.0, 0.0, 0.0)])
-    slipping = _slipping(synth, motion, (15.0, 1.5, 0.3))
+    slipping = _slipping(motion, (15.0, 1.5, 0.3))
     errors, counters = {}, {}
     for retract in (True, False):
         est = FusionEstimator(FusionConfig(wheel_slip_retract=retract))
@@ -98,7 +96,7 @@ def test_after_slips_are_taken_back_the_smoother_and_the_recorded_graph_hold_the
     rng = np.random.default_rng(7)
     motion = synth.synthesize(synth.TURN)
     noisy = dataclasses.replace(
-        _slipping(synth, motion, (20.0, 1.5, 0.3), (45.0, 2.0, 0.35)),
+        _slipping(motion, (20.0, 1.5, 0.3), (45.0, 2.0, 0.35)),
         accel_mps2=motion.accel_mps2 + rng.normal(0.0, 0.1, motion.accel_mps2.shape),
         gyro_radps=motion.gyro_radps + rng.normal(0.0, 0.03, motion.gyro_radps.shape))
     est = FusionEstimator(FusionConfig(smoother_lag_s=600.0), record_graph=True)

@@ -70,9 +70,6 @@ class RecentWheelFactors:
     def __len__(self) -> int:
         return len(self._factors)
 
-    def clear(self) -> None:
-        self._factors.clear()
-
     def add(self, factor: WheelFactor) -> None:
         self._factors.append(factor)
         while self._factors[0].t_ns < factor.t_ns - self.keep_ns:
