@@ -88,7 +88,8 @@ def feed(
 ) -> Iterator[tuple[int, Update]]:
     """Feed IMU (where `imu_mask`) and wheel (every `wheel_every`-th sample, times `wheel_scale`,
     before the IMU of the same stamp) in stamp order, ticking the clock every `tick_every`
-    samples and calling `before_sample(i)` first; yields (sample index, update) per update."""
+    samples and calling `before_sample(i)` first; yields (sample index, update) per update: what was published,
+    with the stats of its keyframe's solve where that ran after the publication (`Update.pending`)."""
     for i in range(len(motion.t_ns)):
         t = int(motion.t_ns[i])
         if before_sample is not None:
@@ -97,6 +98,9 @@ def feed(
             estimator.add_wheel(t, wheel_scale * float(motion.speed_mps[i]), wheel_variance)
         if imu_mask is None or imu_mask[i]:
             update = estimator.add_imu(t, motion.accel_mps2[i], motion.gyro_radps[i])
+            if update is not None and update.pending:
+                solved = estimator.solve_pending()
+                update = Update(update.estimate, solved.stats) if solved is not None else update
             if update is not None:
                 yield i, update
         if tick_every and i % tick_every == 0:

@@ -103,6 +103,63 @@ def test_imu_rate_predictions_between_updates_track_the_truth_with_increasing_st
     assert max(errors) < 0.01
 
 
+# -------------------------------------------------------------- published before the solve
+
+
+def _noisy(synth, seed: int = 7):
+    motion = synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.1), (3.0, 0.0, -0.3), (2.0, -0.25, 0.0)])
+    rng = np.random.default_rng(seed)
+    return synth.Motion(
+        motion.t_ns,
+        motion.accel_mps2 + rng.normal(0.0, 0.05, motion.accel_mps2.shape),
+        motion.gyro_radps + rng.normal(0.0, 0.01, motion.gyro_radps.shape),
+        motion.p_odom_m, motion.v_odom_mps, motion.R_odom_body,
+        motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape),
+    )
+
+
+def test_publishing_before_the_solve_changes_what_is_published_and_nothing_that_is_solved(synth):
+    motion = _noisy(synth)
+    runs = {}
+    for before in (True, False):
+        estimator = FusionEstimator(FusionConfig(odom_publish_before_solve=before))
+        runs[before] = (list(synth.feed(estimator, motion)), estimator.history(), estimator.counters)
+    (early, history_early, counters_early), (late, history_late, counters_late) = runs[True], runs[False]
+    np.testing.assert_array_equal(history_early.t_ns, history_late.t_ns)
+    np.testing.assert_array_equal(history_early.p_odom_m, history_late.p_odom_m)
+    np.testing.assert_array_equal(history_early.quat_xyzw, history_late.quat_xyzw)
+    assert counters_early == counters_late
+    def solved(u):  # noqa: ANN001, ANN202 - what the keyframe's update did, less its time
+        return u.estimate.t_ns, u.stats.keyframe_index, u.stats.reason, u.stats.factors_added, u.stats.wheel_samples
+
+    assert [solved(u) for _, u in early] == [solved(u) for _, u in late]
+    # the first keyframe is solved before it is published; every later one is the IMU's prediction
+    assert not early[0][1].estimate.propagated and all(u.estimate.propagated for _, u in early[1:])
+    assert not any(u.estimate.propagated for _, u in late)
+    gaps = [np.linalg.norm(a.estimate.p_odom_m - b.estimate.p_odom_m)
+            for (_, a), (_, b) in zip(early, late, strict=True)]
+    assert 0.0 < max(gaps) < 0.01  # a tenth of a second of IMU from the last solved keyframe
+    assert synth.max_position_error_m(motion, early) < 1.25 * synth.max_position_error_m(motion, late) + 0.005
+
+
+def test_a_keyframe_left_pending_is_solved_by_the_next_input_as_if_the_caller_had_solved_it(synth):
+    motion = _noisy(synth, seed=3)
+    solved_by_caller = FusionEstimator()
+    list(synth.feed(solved_by_caller, motion))
+    left_pending = FusionEstimator()
+    pending = 0
+    for i in range(len(motion.t_ns)):
+        t = int(motion.t_ns[i])
+        if i % 4 == 0:
+            left_pending.add_wheel(t, float(motion.speed_mps[i]), 1e-4)
+        update = left_pending.add_imu(t, motion.accel_mps2[i], motion.gyro_radps[i])
+        pending += update is not None and update.pending
+    assert pending > 10
+    np.testing.assert_array_equal(solved_by_caller.history().p_odom_m, left_pending.history().p_odom_m)
+    assert solved_by_caller.counters == left_pending.counters
+    assert left_pending.solve_pending() is None  # history() solved the last one
+
+
 # ----------------------------------------------------------------- incremental vs batch
 
 
@@ -409,7 +466,10 @@ def test_the_covariances_are_symmetric_psd_and_in_the_documented_order(synth):
     k = last.stats.keyframe_index
     marginal = estimator.smoother.marginalCovariance(X(k))
     R = estimator.smoother.calculateEstimatePose3(X(k)).rotation().matrix()
-    np.testing.assert_allclose(last.estimate.pose_cov_ros, pose_cov_ros(marginal, R), rtol=1e-6, atol=1e-14)
+    # keyframe k as solved (what was published at its stamp is its prediction, with keyframe k - 1's covariances)
+    solved = estimator.last_estimate
+    assert solved.t_ns == last.estimate.t_ns
+    np.testing.assert_allclose(solved.pose_cov_ros, pose_cov_ros(marginal, R), rtol=1e-6, atol=1e-14)
     # yaw is unobservable from IMU + wheel: its variance is the prior's and grows with the gyro noise
     assert last.estimate.pose_cov_ros[5, 5] > updates[0][1].estimate.pose_cov_ros[5, 5]
     assert checked == 30

@@ -91,7 +91,8 @@ class FusionRun:
     """What one fusion run published and kept.
 
     ``causal_t_ns`` (U,), ``causal_p_m`` (U, 3), ``causal_quat_xyzw`` (U, 4): every published
-    /odometry; ``update_ms`` (U,) the estimator's update time of each; ``final``: the final
+    /odometry; ``update_ms`` (U,) the estimator's update time of each (its keyframe's solve, NaN where
+    that failed); ``final``: the final
     trajectory (`EvalConfig.final_trajectory`: the batch solve of the run's factors, or the
     fixed-lag smoother's history at the end); ``batch``: how the batch solve went (None for
     fixed_lag); ``wheel_scale``: the wheel's scale (true speed / reading) the estimator ended with.
@@ -153,14 +154,18 @@ def run_fusion(
     next_timer: int | None = None
 
     def publish(update) -> None:  # noqa: ANN001 - gpr_fusion.Update or None
+        """As the node does: publish the update's estimate, then solve the keyframe if that is still to come."""
         nonlocal last_published
-        if update is None or update.estimate.t_ns <= last_published:
+        if update is None:
+            return
+        stats = est.solve_pending().stats if update.pending else update.stats
+        if update.estimate.t_ns <= last_published:
             return
         last_published = update.estimate.t_ns
         out_t.append(update.estimate.t_ns)
         out_p.append(update.estimate.p_odom_m)
         out_q.append(update.estimate.quat_xyzw)
-        out_ms.append(update.stats.update_time_ms)
+        out_ms.append(stats.update_time_ms if stats is not None else np.nan)
 
     wall0 = time.perf_counter()
     for t, kind, i in zip(t_all.tolist(), kinds.tolist(), idx.tolist(), strict=True):

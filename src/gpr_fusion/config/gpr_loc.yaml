@@ -155,6 +155,8 @@ gpr_fusion:
     odom_max_correction_radps: 0.02
     # also publish the IMU-rate prediction between updates on /odometry/imu_rate; default false
     publish_imu_rate: false
+    # at an IMU-count keyframe, publish the IMU's prediction from the last solved keyframe first and solve the keyframe after it: /odometry waits for no smoother update, and the published pose takes in each solution one keyframe later (docs/DESIGN.md, section 2.11); default true
+    odom_publish_before_solve: true
     # magnitude of gravity in the odom frame [m/s^2]; range 9.7..9.9; default 9.80665
     gravity_mps2: 9.80665
     # gyroscope white-noise density [rad/s/sqrt(Hz)]; range 1e-06..1.0; default 0.00228

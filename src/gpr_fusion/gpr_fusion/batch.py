@@ -46,8 +46,10 @@ def batch_trajectory(
     """Solve the estimator's recorded graph by Levenberg–Marquardt from its online estimate.
 
     The estimator must have been built with ``record_graph=True``. Keyframes lost from the
-    online history by a failure reset are part of the graph and of the result.
+    online history by a failure reset are part of the graph and of the result; a keyframe still to be solved
+    (`FusionEstimator.solve_pending`) is solved first.
     """
+    estimator.solve_pending()
     if not estimator.recorded_keyframes:
         return BatchResult(estimator.history(), 0.0, 0.0, 0)
     factors, initial = estimator.recorded_factors, estimator.recorded_estimate()

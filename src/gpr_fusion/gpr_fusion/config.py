@@ -55,6 +55,11 @@ class FusionConfig(Config):
     publish_imu_rate: bool = param(
         False, "also publish the IMU-rate prediction between updates on /odometry/imu_rate"
     )
+    odom_publish_before_solve: bool = param(
+        True, "at an IMU-count keyframe, publish the IMU's prediction from the last solved keyframe first and solve "
+        "the keyframe after it: /odometry waits for no smoother update, and the published pose takes in each "
+        "solution one keyframe later (docs/DESIGN.md, section 2.11)"
+    )
 
     # IMU model (Xsens MTi-30).
     gravity_mps2: float = param(

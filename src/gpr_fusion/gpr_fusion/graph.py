@@ -49,7 +49,10 @@ class FusionEstimator:
 
     Inputs (stamps int ns): `add_imu` (200 Hz specific force, REP-145), `add_wheel` (forward body speed and its
     variance), `add_gpr` (forward speed over a window [t_start, t_end]), `tick` (the node's clock, for the timer
-    trigger). `add_imu` and `tick` return an `Update` when they made a keyframe. With `record_graph`, every factor
+    trigger). `add_imu` and `tick` return an `Update` when they made a keyframe. With `odom_publish_before_solve`,
+    the `Update` of an IMU-count keyframe is its IMU prediction (`Update.pending`): publish it, then call
+    `solve_pending`, which every later input and `propagated`, `history` or `recorded_estimate` run first if the
+    caller did not. With `record_graph`, every factor
     and initial value added is also kept in `recorded_factors` / `recorded_values`, and every keyframe's
     (index, t_ns) in `recorded_keyframes` (since the last restart), for a batch solve of the whole run
     (`gpr_fusion.batch`) started from `recorded_estimate()`.
@@ -97,6 +100,7 @@ class FusionEstimator:
     def add_imu(self, t_ns: int, accel_mps2: np.ndarray, gyro_radps: np.ndarray) -> Update | None:
         """One IMU sample: (3,) specific force (reads +g on z at rest) and (3,) rate, in the IMU's axes (base_link's
         unless the config gives its mounting)."""
+        self._settle()
         t_ns = inputs.as_stamp(t_ns, "t_ns")
         accel = inputs.as_vec3(accel_mps2, "accel_mps2")
         gyro = inputs.as_vec3(gyro_radps, "gyro_radps")
@@ -122,10 +126,27 @@ class FusionEstimator:
             return None
         self._interval.add(t_ns, accel, gyro)
         self._trigger.count_imu()
-        return self._keyframe(t_ns, IMU_COUNT) if self._trigger.due_on_count() else None
+        if not self._trigger.due_on_count():
+            return None
+        if self.config.odom_publish_before_solve and not self._interval.gap and self._last_estimate is not None:
+            self._pending_ns = t_ns
+            return Update(predicted_estimate(self._state, self._interval, self._continuity, self._last_estimate,
+                                             self._scale.scale), None)
+        return self._keyframe(t_ns, IMU_COUNT)
+
+    def solve_pending(self) -> Update | None:
+        """Solve the keyframe whose prediction `add_imu` returned (`Update.pending`); its `Update` (the solved
+        estimate and the stats), or None when none was pending or the solve failed (a reset, counted)."""
+        t_ns, self._pending_ns = self._pending_ns, None
+        return self._keyframe(t_ns, IMU_COUNT) if t_ns is not None else None
+
+    def _settle(self) -> None:
+        if self._pending_ns is not None:
+            self.solve_pending()
 
     def add_wheel(self, t_ns: int, v_fwd_mps: float, variance_m2ps2: float) -> bool:
         """One wheel-encoder forward body speed and its variance; True when it will be used."""
+        self._settle()
         t_ns = inputs.as_stamp(t_ns, "t_ns")
         v, var = float(v_fwd_mps), float(variance_m2ps2)
         bad = inputs.check_wheel(v, var, self.config)
@@ -162,6 +183,7 @@ class FusionEstimator:
         True when it is queued for a factor; it is attached (or counted too late) at the first block-boundary
         update with a keyframe at or after its midpoint (`gpr_queue`).
         """
+        self._settle()
         t_start_ns = inputs.as_stamp(t_start_ns, "t_start_ns")
         t_end_ns = inputs.as_stamp(t_end_ns, "t_end_ns")
         v, var = float(v_fwd_mps), float(variance_m2ps2)
@@ -188,6 +210,7 @@ class FusionEstimator:
 
     def tick(self, now_ns: int) -> Update | None:
         """The caller's clock (ROS time): makes a keyframe when the timer interval elapsed."""
+        self._settle()
         now_ns = inputs.as_stamp(now_ns, "now_ns")
         gate = self._gates["clock"]
         verdict = gate.check(now_ns)
@@ -226,6 +249,7 @@ class FusionEstimator:
     def propagated(self) -> Estimate | None:
         """IMU-rate prediction at the newest IMU stamp from the last keyframe (None if none newer); its covariances
         are those of the last keyframe (a lower bound)."""
+        self._settle()
         last = self._last_estimate
         if self._startup is not None or self._interval.n_samples == 0 or last is None:
             return None
@@ -238,6 +262,7 @@ class FusionEstimator:
     def recorded_estimate(self) -> gtsam.Values:
         """The online estimate of every recorded state: as it left the window, or the smoother's current one inside
         it; the initial value (IMU prediction) of states a failure reset lost."""
+        self._settle()
         out = gtsam.Values(self._run.values)
         out.update(self._run.frozen)
         if self._window is not None and self._run.record:
@@ -247,6 +272,7 @@ class FusionEstimator:
 
     def history(self) -> TrajectoryHistory:
         """All keyframes since the start (or the last restart), smoothed where still in the window."""
+        self._settle()
         recent = HistoryBuffer()
         if self._window is not None:
             for t_ns, index, _ in self._window.rows:
@@ -257,6 +283,7 @@ class FusionEstimator:
 
     def _begin_init(self) -> None:
         c = self.config
+        self._pending_ns: int | None = None  # the IMU-count keyframe whose prediction was returned, to solve
         self._startup: StartupWindow | None = StartupWindow(c)
         self._window: SmootherWindow | None = None
         self._interval: ImuInterval | None = None

@@ -73,6 +73,11 @@ class ImuInterval:
         return len(self._samples)
 
     @property
+    def gap(self) -> bool:
+        """Whether the interval so far is an IMU gap (`close` rebuilds it with the gap model)."""
+        return self._gap
+
+    @property
     def held(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The sample in force now (carried into the next interval)."""
         return self._held

@@ -81,10 +81,19 @@ class UpdateStats:
 
 @dataclass(frozen=True)
 class Update:
-    """The result of one keyframe update: the estimate at the new keyframe and the stats."""
+    """A keyframe's output: the estimate to publish at its stamp and the stats of its update.
+
+    `stats` is None while the keyframe is still to be solved (`FusionConfig.odom_publish_before_solve`): `estimate`
+    is then the IMU's prediction from the last solved keyframe, and `FusionEstimator.solve_pending` solves it.
+    """
 
     estimate: Estimate
-    stats: UpdateStats
+    stats: UpdateStats | None
+
+    @property
+    def pending(self) -> bool:
+        """True when the keyframe's solve has not run yet."""
+        return self.stats is None
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ def recorded_graph(site: str, seed: int, duration_s: float) -> tuple[Any, Any, i
             est.add_wheel(t_ns, float(wheel_v[i]), float(wheel_var[i]))
         else:
             est.add_imu(t_ns, imu.accel_mps2[i], imu.gyro_radps[i])
+    est.solve_pending()
     return est.recorded_factors, est.recorded_estimate(), len(est.recorded_keyframes)
 
 

@@ -9,7 +9,9 @@ p50 / p99 / max per update, the mean of the first and the last 10 % of updates (
 figures for context. ``options.fusion_set`` changes `FusionConfig` fields (``FIELD=VALUE``, values read as YAML),
 ``options.no_gpr`` runs IMU + wheel only. ``options.paced`` feeds the run at its real rate (each sample waits for
 its stamp on the wall clock), as the node receives it: the process then sleeps between samples, and an update
-costs what it costs in the node rather than in a loop that keeps the caches warm. Target: p99 < 5 ms.
+costs what it costs in the node rather than in a loop that keeps the caches warm. Target: p99 < 5 ms. With
+`odom_publish_before_solve` (the default) a keyframe's estimate is ready before its update: the run also times
+that, the `add_imu` call that returns it (``publish_ms``).
 """
 
 from __future__ import annotations
@@ -130,6 +132,7 @@ def run_once(data: dict[str, np.ndarray], config: Any, *, paced: bool = False) -
     next_gpr = 0
     wall_ms: list[float] = []
     cpu_ms: list[float] = []
+    publish_ms: list[float] = []
     t_s: list[float] = []
     errors_m: list[float] = []
     origin = None
@@ -147,7 +150,12 @@ def run_once(data: dict[str, np.ndarray], config: Any, *, paced: bool = False) -
             est.add_wheel(t, wheel_at[i], 0.02**2)
         updates = []
         if imu_ok[i]:
-            updates.append(est.add_imu(t, accel[i], gyro[i]))
+            t_call = time.perf_counter()
+            up = est.add_imu(t, accel[i], gyro[i])
+            if up is not None and up.pending:  # published now; solved right after, as the node does
+                publish_ms.append((time.perf_counter() - t_call) * 1e3)
+                up = est.solve_pending()
+            updates.append(up)
         if i % 4 == 0:  # 50 Hz clock timer
             updates.append(est.tick(t))
         for up in updates:
@@ -161,7 +169,7 @@ def run_once(data: dict[str, np.ndarray], config: Any, *, paced: bool = False) -
             errors_m.append(float(np.linalg.norm(up.estimate.p_odom_m - (data["p"][i] - origin[1]))))
     counters = est.counters
     return {
-        "wall_ms": wall_ms, "cpu_ms": cpu_ms, "t_s": t_s,
+        "wall_ms": wall_ms, "cpu_ms": cpu_ms, "t_s": t_s, "publish_ms": publish_ms,
         "final_error_m": errors_m[-1], "max_error_m": float(max(errors_m)),
         "gpr_used": int(counters["gpr_used"]), "gpr_too_late": int(counters["gpr_too_late"]),
         "timer_keyframes": int(counters["keyframes_timer"]), "resets": int(counters["resets"]),
@@ -221,6 +229,11 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
         f"{r['gpr_used']}, too late {r['gpr_too_late']}; timer keyframes {r['timer_keyframes']}; resets "
         f"{r['resets']}; {np.median([x['run_wall_s'] for x in runs]):.1f} s per repeat; load average before "
         + " ".join(f"{x:.2f}" for x in load_before))
+    publish_ms = None
+    if all(x["publish_ms"] for x in runs):
+        publish_ms = {q: float(np.median([np.percentile(x["publish_ms"], q) for x in runs])) for q in (50, 99)}
+        say(f"  published before the update: the add_imu call that returns a keyframe's estimate takes p50 "
+            f"{publish_ms[50]:.3f} / p99 {publish_ms[99]:.3f} ms (wall)")
     targets = {f"{clock}_p99_ms": verdict(updates.median(clock, "p99"), TARGET_P99_MS) for clock in ("wall", "cpu")}
     say("  " + "; ".join(f"target p99 < {TARGET_P99_MS:g} ms ({k.split('_')[0]}): {v['value']:.3f} ms, "
                          f"{'met' if v['met'] else 'NOT met'}" for k, v in targets.items()))
@@ -236,6 +249,7 @@ def run(options: StageOptions, say: Callable[[str], None] = print) -> dict[str, 
         "first10_mean_ms": {"wall": first_wall, "cpu": first_cpu},
         "last10_mean_ms": {"wall": last_wall, "cpu": last_cpu},
         "p99_first_last_5min_cpu_ms": list(flat) if flat is not None else None,
-        "context": {k: v for k, v in r.items() if k not in ("wall_ms", "cpu_ms", "t_s")},
+        "publish_ms": {f"p{q}": v for q, v in publish_ms.items()} if publish_ms is not None else None,
+        "context": {k: v for k, v in r.items() if k not in ("wall_ms", "cpu_ms", "t_s", "publish_ms")},
         "load_average_before": load_before, "targets": targets,
     }

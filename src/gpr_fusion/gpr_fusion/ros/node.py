@@ -19,11 +19,13 @@ subscription (depth 1, always the newest time) ran ahead of the queued IMU, the 
 the queued samples became `imu_late`.
 
 The poll alone would make every keyframe wait up to `INPUT_POLL_S` for its last IMU sample. So once the keyframe is
-at most as many samples away as the last poll took (one at 1x), and at most `ARM_MAX_SAMPLES`, the IMU
-subscription's group is armed (`PolledGroup.armed`): the executor wakes on each of those samples and the one that
-completes the keyframe is handled on arrival. The group is disarmed after the keyframe, so the node is woken per
-message for at most that many samples a keyframe: armed for the last ten of twenty at 10x replay, the wake-ups made
-the node fall behind (docs/DESIGN.md, section 4.9).
+at most one sample more away than the last poll took (two at 1x: a poll that comes just after two samples takes
+both), and at most `ARM_MAX_SAMPLES`, the IMU subscription's group is armed (`PolledGroup.armed`): the executor
+wakes on each of those samples and the one that completes the keyframe is handled on arrival. The group is disarmed
+after the keyframe, so the node is woken per message for at most that many samples a keyframe: armed for the last
+ten of twenty at 10x replay, the wake-ups made the node fall behind (docs/DESIGN.md, section 4.9). What that sample
+makes is published before the keyframe's update runs (`odom_publish_before_solve`): the IMU's prediction from the
+last solved keyframe, so /odometry waits for no smoother update; the update follows at once.
 
 Both sensor subscriptions are raw: the node reads the few fields it uses (stamp, specific force,
 rate; stamp, forward speed, its variance) straight from the CDR bytes (`gpr_common.ros.cdr`).
@@ -71,8 +73,9 @@ def _rejections(stream: str) -> tuple[str, ...]:
     return tuple(k for k in COUNTER_NAMES if k.startswith(f"{stream}_") and ("rejected" in k or k == f"{stream}_late"))
 
 
+SOLVE = "solve"  # `_call`'s name for the estimator's deferred keyframe update (not an input)
 _REJECTIONS = {IMU_TOPIC: _rejections("imu"), WHEEL_TOPIC: _rejections("wheel"), GPR_TOPIC: _rejections("gpr"),
-               "timer": ()}
+               "timer": (), SOLVE: ()}
 
 
 #: The sensor subscriptions: SENSOR_QOS with 30 s of IMU at 200 Hz (6 s of wall time at 5x): a node
@@ -136,6 +139,8 @@ class FusionNode(GprNode[FusionConfig]):
             if kind == _IMU:
                 update = self._call(IMU_TOPIC, self.core.add_imu, t_ns, *fields)
                 self.publish(update)
+                if update is not None and update.pending:  # the keyframe's estimate is out: now its update
+                    self._call(SOLVE, self.core.solve_pending)
                 if update is None and self.imu_rate_pub is not None:
                     estimate = self.core.propagated()
                     if estimate is not None:
@@ -143,7 +148,7 @@ class FusionNode(GprNode[FusionConfig]):
             else:
                 self._call(WHEEL_TOPIC, self.core.add_wheel, t_ns, *fields)
         left = self.core.imu_samples_to_keyframe
-        self.imu_group.armed = left is not None and left <= min(self.imu_per_poll, ARM_MAX_SAMPLES)
+        self.imu_group.armed = left is not None and left <= min(self.imu_per_poll + 1, ARM_MAX_SAMPLES)
         return len(imu)
 
     def _check_imu_frames(self, messages: list[bytes]) -> None:
@@ -232,7 +237,7 @@ class FusionNode(GprNode[FusionConfig]):
             if after[name] > before[name]:
                 self.drop(topic, name)
                 rejected = True
-        if topic != "timer" and not rejected:
+        if topic not in ("timer", SOLVE) and not rejected:
             self.counters.accept(topic)
         return result
 
