@@ -21,8 +21,9 @@ class Estimate:
     `v_body_mps` (3,), `omega_body_radps` (3,) bias-corrected, `pose_cov_ros` (6, 6) ordered
     [x y z roll pitch yaw] with the translation block in the odom frame and the rotation block
     about the body axes, `twist_cov_ros` (6, 6) body frame [vx vy vz wx wy wz]. Covariances are
-    NaN when covariance computation is off. `propagated` is True for IMU-rate predictions
-    between updates (their covariance is the last keyframe's). `wheel_scale`: the estimated
+    NaN when covariance computation is off. `propagated` is True for IMU predictions: the
+    IMU-rate ones between updates and a keyframe's published before its solve (their
+    covariance is the last solved keyframe's). `wheel_scale`: the estimated
     ratio of true forward speed to the wheel's reading (1 where it is not estimated).
     """
 
