@@ -129,6 +129,7 @@ def test_publishing_before_the_solve_changes_what_is_published_and_nothing_that_
     np.testing.assert_array_equal(history_early.p_odom_m, history_late.p_odom_m)
     np.testing.assert_array_equal(history_early.quat_xyzw, history_late.quat_xyzw)
     assert counters_early == counters_late
+
     def solved(u):  # noqa: ANN001, ANN202 - what the keyframe's update did, less its time
         return u.estimate.t_ns, u.stats.keyframe_index, u.stats.reason, u.stats.factors_added, u.stats.wheel_samples
 

@@ -158,7 +158,8 @@ def run_fusion(
         nonlocal last_published
         if update is None:
             return
-        stats = est.solve_pending().stats if update.pending else update.stats
+        solved = est.solve_pending() if update.pending else update  # None: the solve failed (a reset)
+        stats = solved.stats if solved is not None else None
         if update.estimate.t_ns <= last_published:
             return
         last_published = update.estimate.t_ns

@@ -141,6 +141,7 @@ class FusionEstimator:
         return self._keyframe(t_ns, IMU_COUNT) if t_ns is not None else None
 
     def _settle(self) -> None:
+        """Solve a keyframe left pending before anything else reads or changes the estimator."""
         if self._pending_ns is not None:
             self.solve_pending()
 

@@ -73,3 +73,23 @@ def test_the_same_streams_give_the_same_trajectory_twice():
     b = run_fusion(streams, None, IMU_WE)
     np.testing.assert_array_equal(a.causal_t_ns, b.causal_t_ns)
     np.testing.assert_array_equal(a.final.p_odom_m, b.final.p_odom_m)
+
+
+def test_a_keyframe_whose_solve_fails_after_its_prediction_was_published_keeps_that_prediction(monkeypatch):
+    import gtsam
+
+    working_update = gtsam.IncrementalFixedLagSmoother.update
+    calls = {"n": 0}
+
+    def update_failing_once(self, *args):  # noqa: ANN001, ANN202
+        calls["n"] += 1
+        if calls["n"] == 20:
+            raise RuntimeError("Indeterminant linear system detected (simulated)")
+        return working_update(self, *args)
+
+    monkeypatch.setattr(gtsam.IncrementalFixedLagSmoother, "update", update_failing_once)
+    run = run_fusion(standing_cart(), None, IMU_WE)
+    assert run.counters["resets"] == 1
+    failed = np.isnan(run.update_ms)
+    assert failed.sum() == 1 and np.isfinite(run.causal_p_m[failed]).all()
+    assert run.causal_t_ns.size == run.update_ms.size and (np.diff(run.causal_t_ns) > 0).all()
