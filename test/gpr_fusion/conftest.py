@@ -109,6 +109,20 @@ def feed(
                 yield i, update
 
 
+def noisy(motion: Motion, seed: int = 7, *, accel_sigma: float = 0.1, gyro_sigma: float = 0.03,
+          speed_sigma: float = 0.02) -> Motion:
+    """`motion` with white noise on every accel and gyro sample and on the wheel speed (sigmas in m/s², rad/s,
+    m/s)."""
+    rng = np.random.default_rng(seed)
+    return Motion(
+        motion.t_ns,
+        motion.accel_mps2 + rng.normal(0.0, accel_sigma, motion.accel_mps2.shape),
+        motion.gyro_radps + rng.normal(0.0, gyro_sigma, motion.gyro_radps.shape),
+        motion.p_odom_m, motion.v_odom_mps, motion.R_odom_body,
+        motion.speed_mps + rng.normal(0.0, speed_sigma, motion.speed_mps.shape),
+    )
+
+
 def max_position_error_m(motion: Motion, updates: list[tuple[int, Update]]) -> float:
     """Largest distance between the updates' positions and the truth in the odom frame,
     which starts at the first update's sample."""
@@ -135,6 +149,6 @@ def motions() -> dict[str, Motion]:
 def synth() -> SimpleNamespace:
     """This module's synthesizer for the tests (pytest's importlib mode cannot import conftest)."""
     return SimpleNamespace(
-        synthesize=synthesize, feed=feed, max_position_error_m=max_position_error_m, Motion=Motion,
+        synthesize=synthesize, feed=feed, noisy=noisy, max_position_error_m=max_position_error_m, Motion=Motion,
         IMU_DT_NS=IMU_DT_NS, STRAIGHT=STRAIGHT, TURN=TURN, STOP=STOP,
     )

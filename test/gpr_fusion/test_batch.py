@@ -9,17 +9,6 @@ from gpr_fusion import FusionConfig, FusionEstimator
 from gpr_fusion.batch import batch_trajectory, levenberg_marquardt
 
 
-def _noisy(synth, motion, seed=7):
-    rng = np.random.default_rng(seed)
-    return synth.Motion(
-        motion.t_ns,
-        motion.accel_mps2 + rng.normal(0.0, 0.1, motion.accel_mps2.shape),
-        motion.gyro_radps + rng.normal(0.0, 0.03, motion.gyro_radps.shape),
-        motion.p_odom_m, motion.v_odom_mps, motion.R_odom_body,
-        motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape),
-    )
-
-
 def _recorded_run(synth, motion, config=None):
     estimator = FusionEstimator(config, record_graph=True)
     list(synth.feed(estimator, motion))
@@ -27,7 +16,7 @@ def _recorded_run(synth, motion, config=None):
 
 
 def test_the_python_levenberg_marquardt_reaches_gtsams_optimum_from_the_same_start(synth):
-    motion = _noisy(synth, synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.1), (5.0, 0.0, -0.3)]))
+    motion = synth.noisy(synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.1), (5.0, 0.0, -0.3)]))
     estimator = _recorded_run(synth, motion)
     factors, initial = estimator.recorded_factors, estimator.recorded_estimate()
     params = gtsam.LevenbergMarquardtParams()
@@ -43,7 +32,7 @@ def test_the_python_levenberg_marquardt_reaches_gtsams_optimum_from_the_same_sta
 
 
 def test_inside_the_window_the_fixed_lag_smoother_agrees_with_the_batch_solve_of_a_60_s_run(synth, motions):
-    motion = _noisy(synth, motions["turn"])
+    motion = synth.noisy(motions["turn"])
     estimator = _recorded_run(synth, motion)
     batch = batch_trajectory(estimator)
     assert batch.failure == "" and batch.error_final <= batch.error_initial

@@ -106,20 +106,13 @@ def test_imu_rate_predictions_between_updates_track_the_truth_with_increasing_st
 # -------------------------------------------------------------- published before the solve
 
 
-def _noisy(synth, seed: int = 7):
+def _noisy(synth, seed: int):
     motion = synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.1), (3.0, 0.0, -0.3), (2.0, -0.25, 0.0)])
-    rng = np.random.default_rng(seed)
-    return synth.Motion(
-        motion.t_ns,
-        motion.accel_mps2 + rng.normal(0.0, 0.05, motion.accel_mps2.shape),
-        motion.gyro_radps + rng.normal(0.0, 0.01, motion.gyro_radps.shape),
-        motion.p_odom_m, motion.v_odom_mps, motion.R_odom_body,
-        motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape),
-    )
+    return synth.noisy(motion, seed, accel_sigma=0.05, gyro_sigma=0.01)
 
 
 def test_publishing_before_the_solve_changes_what_is_published_and_nothing_that_is_solved(synth):
-    motion = _noisy(synth)
+    motion = _noisy(synth, seed=7)
     runs = {}
     for before in (True, False):
         estimator = FusionEstimator(FusionConfig(odom_publish_before_solve=before))
@@ -165,15 +158,7 @@ def test_a_keyframe_left_pending_is_solved_by_the_next_input_as_if_the_caller_ha
 
 
 def test_the_incremental_result_equals_a_batch_levenberg_marquardt_solve_of_the_same_factors(synth):
-    motion = synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.1), (3.0, 0.0, -0.3)])
-    rng = np.random.default_rng(7)
-    noisy = synth.Motion(
-        motion.t_ns,
-        motion.accel_mps2 + rng.normal(0.0, 0.1, motion.accel_mps2.shape),
-        motion.gyro_radps + rng.normal(0.0, 0.03, motion.gyro_radps.shape),
-        motion.p_odom_m, motion.v_odom_mps, motion.R_odom_body,
-        motion.speed_mps + rng.normal(0.0, 0.02, motion.speed_mps.shape),
-    )
+    noisy = synth.noisy(synth.synthesize([(1.0, 0.0, 0.0), (2.0, 0.5, 0.1), (3.0, 0.0, -0.3)]))
     config = FusionConfig(
         smoother_lag_s=60.0, relinearize=True, relinearize_rotation_rad=0.0, relinearize_translation_m=0.0,
         relinearize_velocity_mps=0.0, relinearize_bias=0.0, wildfire_threshold=0.0,
