@@ -74,7 +74,7 @@ def test_a_standing_cart_counts_as_forward_and_old_samples_are_forgotten():
 
 
 def test_the_wheel_refuses_stamps_that_do_not_increase_and_non_finite_speeds():
-    wheel = WheelDirection()
+    wheel = WheelDirection(history_s=10.0)
     wheel.push(T0, 0.1)
     with pytest.raises(OdomInputError, match="does not increase"):
         wheel.push(T0, 0.1)

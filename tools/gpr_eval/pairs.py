@@ -113,7 +113,7 @@ def online_directions(
     wheel_t_ns: np.ndarray,
     wheel_v_mps: np.ndarray,
     *,
-    history_s: float = 10.0,
+    history_s: float,
 ) -> np.ndarray:
     """Direction ``(P,)`` +1/-1 (0: not covered) of each interval, looked up at ``t_process_ns``.
 

@@ -121,8 +121,8 @@ gpr_odom:
     match_buffer: 64
     # sign of the speed (a B-scan pair shows distance, not direction): the wheel encoder's displacement over the pair interval, or none (publish the unsigned speed); one of wheel|none; default wheel
     direction_source: wheel
-    # wheel speeds kept for the direction look-up [s]; range 1.0..600.0; default 10.0
-    wheel_history_s: 10.0
+    # wheel speeds kept for the direction look-up: at least the pair's span plus how far behind the wheel stream its handling comes, in bag time (at 10x replay a second of the nodes' lag is 10 s) [s]; range 1.0..600.0; default 60.0
+    wheel_history_s: 60.0
     # torch intra-op threads [threads]; range 1..16; default 1
     num_threads: 1
     # frame of the published velocity (body frame, REP-105); default base_link

@@ -46,7 +46,9 @@ class OdomConfig(Config):
         choices=DIRECTION_SOURCES,
     )
     wheel_history_s: float = param(
-        10.0, "wheel speeds kept for the direction look-up", unit="s", lo=1.0, hi=600.0
+        60.0, "wheel speeds kept for the direction look-up: at least the pair's span plus how far behind the "
+        "wheel stream its handling comes, in bag time (at 10x replay a second of the nodes' lag is 10 s)",
+        unit="s", lo=1.0, hi=600.0,
     )
     num_threads: int = param(1, "torch intra-op threads", unit="threads", lo=1, hi=16)
     frame_id: str = param("base_link", "frame of the published velocity (body frame, REP-105)")

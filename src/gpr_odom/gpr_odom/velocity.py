@@ -114,7 +114,7 @@ class WheelDirection:
     within ``still_m`` of 0), or None when the history does not cover the interval.
     """
 
-    def __init__(self, *, history_s: float = 10.0, still_m: float = 1e-3) -> None:
+    def __init__(self, *, history_s: float, still_m: float = 1e-3) -> None:
         self.history_ns = int(history_s * 1e9)
         self.still_m = still_m
         self._t: deque[int] = deque()
