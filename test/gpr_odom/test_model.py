@@ -90,7 +90,7 @@ def test_gradients_reach_every_parameter(small_cfg):
 
 def test_a_few_pairs_are_overfitted_to_millimetres_in_a_few_hundred_steps(small_cfg):
     torch.manual_seed(0)
-    model = GprOdomNet(small_cfg)
+    model = GprOdomNet(small_cfg.replace(mirror_average=False))  # the fit itself: the mirrors are not trained on
     prev, curr = windows(small_cfg, 6, seed=1)
     target = torch.tensor([0.05, 0.12, 0.2, 0.26, 0.33, 0.4])
     site = torch.zeros(6, dtype=torch.long)
@@ -130,6 +130,22 @@ def test_the_fused_copy_gives_the_same_distances_without_batch_norm_layers(small
     with torch.no_grad():
         torch.testing.assert_close(fused(prev, curr), model(prev, curr), rtol=1e-4, atol=1e-6)
     assert model.training is False and any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
+
+
+def test_in_eval_mode_a_pair_reads_the_mean_of_itself_and_its_mirror_image(small_cfg):
+    model = GprOdomNet(small_cfg).eval()
+    single = GprOdomNet(small_cfg.replace(mirror_average=False)).eval()
+    single.load_state_dict(model.state_dict())
+    prev, curr = windows(small_cfg, 4, seed=3)
+    site = torch.tensor([0, 1, 2, 3])
+    mirror = curr.flip(-1), prev.flip(-1)
+    with torch.no_grad():
+        expected = 0.5 * (single(prev, curr, site) + single(*mirror, site))
+        torch.testing.assert_close(model(prev, curr, site), expected, rtol=1e-5, atol=1e-7)
+        torch.testing.assert_close(model(*mirror, site), model(prev, curr, site), rtol=1e-5, atol=1e-7)
+        assert not torch.allclose(single(*mirror, site), single(prev, curr, site))  # an untrained net is not symmetric
+    model.train()
+    torch.testing.assert_close(model(prev, curr, site), single.train()(prev, curr, site))
 
 
 def test_flat_echoes_added_to_both_windows_do_not_change_the_output(small_cfg):

@@ -122,3 +122,15 @@ def test_a_manifest_from_before_row_whitening_loads_a_model_without_row_weights(
     mpath.write_text(json.dumps(doc))
     loaded = load_weights(path)
     assert loaded.model.cfg.whiten_rows is False and "row_weight" not in loaded.model.state_dict()
+
+
+def test_a_manifest_from_before_the_mirror_average_loads_a_model_that_reads_each_pair_once(
+    tmp_path, small_cfg, weights_writer
+):
+    path = weights_writer(tmp_path / "m.pt", small_cfg)
+    assert load_weights(path).model.cfg.mirror_average is True
+    mpath = manifest_path(path)
+    doc = json.loads(mpath.read_text())
+    del doc["model_config"]["mirror_average"]
+    mpath.write_text(json.dumps(doc))
+    assert load_weights(path).model.cfg.mirror_average is False

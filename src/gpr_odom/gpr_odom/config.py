@@ -83,6 +83,11 @@ class ModelConfig(Config):
         "planar interfaces: most of a window's energy, docs/DESIGN.md 4.5) carry no speed, the diffractions that do "
         "are left",
     )
+    mirror_average: bool = param(
+        True, "in eval mode, read each pair and its mirror image (both windows reversed along the track and "
+        "swapped: the same ground passed backwards, the same distance) and average the two: a free ensemble of "
+        "the time-reversal augmentation the network trains with (docs/DESIGN.md 4.5)",
+    )
     channels: tuple[int, ...] = param(
         (8, 16, 32, 64), "output channels of the extractor's conv blocks (the first three halve H and W)",
         unit="channels", lo=1, hi=512,

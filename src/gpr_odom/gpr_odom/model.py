@@ -22,6 +22,7 @@ comes from elsewhere (`gpr_odom.velocity`).
 from __future__ import annotations
 
 import copy
+import math
 
 import torch
 from torch import nn
@@ -335,8 +336,23 @@ class GprOdomNet(nn.Module):
         self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None = None
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """The distance ``(B,)`` [m] and, with ``cfg.variance_head``, the log of its variance ``(B,)`` [log m^2]
-        (None without)."""
+        (None without). In eval mode with ``cfg.mirror_average``, the mean of the pair's reading and its mirror
+        image's (``curr`` and ``prev`` reversed along the track, in that order), and the mean of their variances."""
         self.check_input(prev, curr, site)
+        if self.training or not self.cfg.mirror_average:
+            return self._read(prev, curr, site)
+        b = prev.shape[0]
+        both = None if site is None else torch.cat([site, site])
+        dist, log_var = self._read(torch.cat([prev, curr.flip(-1)]), torch.cat([curr, prev.flip(-1)]), both)
+        dist = 0.5 * (dist[:b] + dist[b:])
+        if log_var is not None:
+            log_var = torch.logaddexp(log_var[:b], log_var[b:]) - math.log(2.0)
+        return dist, log_var
+
+    def _read(
+        self, prev: torch.Tensor, curr: torch.Tensor, site: torch.Tensor | None
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """One reading of each pair (checked input): `forward_with_log_var` without the mirror."""
         b = prev.shape[0]
         if site is None:
             site = torch.full((b,), self.unknown_site, dtype=torch.long, device=prev.device)

@@ -63,7 +63,8 @@ def read_manifest(path: Path | str) -> dict[str, Any]:
 def load_weights(path: Path | str | None = None, *, device: str = "cpu") -> LoadedWeights:
     """Load and check a weights file (default: the shipped one); WeightsError names what is wrong."""
     path = Path(path) if path else shipped_weights_path()
-    # manifests from before row whitening describe models without it
+    # manifests from before row whitening and the mirror average describe models without them (a model's site
+    # scales and variance model are calibrated on the readings it was trained to give)
     model, doc = common.load_state(path, WEIGHTS, config_cls=ModelConfig, build=GprOdomNet, device=device,
-                                   absent={"whiten_rows": False, "architecture": "paper"})
+                                   absent={"whiten_rows": False, "architecture": "paper", "mirror_average": False})
     return LoadedWeights(path=path, model=model, manifest=doc)
