@@ -250,7 +250,8 @@ class GprOdomNet(nn.Module):
     Paper internals for the defaults (R 201, W 64, depth_pool 4, channels 8-16-32-64): pooled windows
     (B, 1, 50, 64) -> features (B, 64, 6, 8); dissimilarity pooled over traces into 4 depth
     bins (B, 256); similarity: cosine per channel over the 6 x 8 map (B, 64); head 320 -> 64 -> 1.
-    Parameters: 47,438 learned (see `parameter_count`), ~6.7 M multiply-adds per pair.
+    Parameters: 47,438 learned (see `parameter_count`), ~6.7 M multiply-adds per reading (two per pair in eval
+    mode with ``cfg.mirror_average``).
     """
 
     def __init__(self, cfg: ModelConfig | None = None) -> None:

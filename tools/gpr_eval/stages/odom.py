@@ -2,8 +2,9 @@
 
 Times the node's call (one pair: shape checks, torch forward, variance) on random windows of the model's shape,
 after 10 untimed calls, and, for context, `estimate_batch` in batches of 64 per pair. Weights: ``options.
-odom_weights`` or the shipped ones. Target (issue 6): < 5 ms per pair (the median over repeats of the per-pair
-median; on a shared machine the best repeat says more about the code). With ``options.train_threads`` it also
+odom_weights`` or the shipped ones. Target (issue 20; issue 6 asked < 5 ms): < 3 ms per pair, both readings of
+the mirror average included (the median over repeats of the per-pair median; on a shared machine the best repeat
+says more about the code). With ``options.train_threads`` it also
 times one training step (forward, backward, AdamW on a batch of `TrainConfig.batch_size` random pairs) per torch
 thread count, so the choice of `TrainConfig.num_threads` can be checked on the machine at hand.
 """
@@ -20,7 +21,7 @@ from gpr_eval.stages import StageOptions
 from gpr_eval.timing import Timing, format_table, time_block, time_calls, torch_threads, verdict
 
 DEFAULT_REPEATS = 7
-TARGET_MS = 5.0
+TARGET_MS = 3.0
 BATCH = 64
 
 
