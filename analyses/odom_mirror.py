@@ -25,6 +25,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from gpr_common.errors import GprLocError
+
 READINGS = ("as recorded", "mirrored", "mean")
 
 
@@ -49,25 +51,36 @@ def mirror_readings(model, prev: np.ndarray, curr: np.ndarray, site_index: int) 
 
 
 def main(argv: list[str] | None = None) -> int:
-    from gpr_eval.config import EvalConfig
-    from gpr_eval.pipeline import ModelPaths, PipelineConfig, prepare_sequence
-    from gpr_eval.report import bias_table, displacement_table, reading_table
-    from gpr_odom.weights import load_weights
-    from gpr_sim.benchmark import ensure_folders, load_benchmark
-
     parser = argparse.ArgumentParser(prog="python analyses/odom_mirror.py", description=__doc__.split("\n\n")[0])
     parser.add_argument("--split", choices=("val", "test"), default="val", help="benchmark split (default val)")
     parser.add_argument("--weights", type=Path, default=None, metavar="FILE",
                         help="GPR-OdomNet weights (default: the shipped)")
     parser.add_argument("--saliency-weights-dir", type=Path, default=None, metavar="DIR",
                         help="folder of HVS-Net weights VARIANT.pt for the gate (default: the shipped)")
-    parser.add_argument("--benchmark", type=Path, default=Path("tools/gpr_sim/benchmark.yaml"), metavar="FILE")
+    parser.add_argument("--benchmark", type=Path, default=Path("tools/gpr_sim/benchmark.yaml"), metavar="FILE",
+                        help="benchmark definition (default tools/gpr_sim/benchmark.yaml)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), metavar="DIR",
                         help="where the split's sequences are (default data/benchmark)")
     args = parser.parse_args(argv)
+    try:
+        return _report(args)
+    except GprLocError as exc:  # missing or bad weights, an unreadable sequence
+        print(f"odom_mirror: {exc}", file=sys.stderr)
+        return 2
+
+
+def _report(args: argparse.Namespace) -> int:
+    from gpr_eval.config import EvalConfig
+    from gpr_eval.errors import ModelsError
+    from gpr_eval.pipeline import ModelPaths, PipelineConfig, prepare_sequence
+    from gpr_eval.report import bias_table, displacement_table, reading_table
+    from gpr_odom.weights import load_weights
+    from gpr_sim.benchmark import ensure_folders, load_benchmark
 
     loaded = load_weights(args.weights)
     paths = ModelPaths(odom=args.weights, saliency_dir=args.saliency_weights_dir)
+    if "hvs" not in paths.available()[1]:
+        raise ModelsError(f"{paths.gate_path('hvs')}: HVS-Net weights not found (--saliency-weights-dir)")
     config = PipelineConfig(eval=EvalConfig(model_based_reader=False, references=False))
     folders = ensure_folders(load_benchmark(args.benchmark).select(split=args.split), args.data_dir,
                              say=lambda line: print(line, file=sys.stderr))

@@ -17,6 +17,13 @@ def test_its_help_names_the_split_the_weights_and_the_gate(run_analysis):
         assert option in result.stdout
 
 
+def test_missing_weights_are_one_line_and_exit_2(run_analysis, tmp_path):
+    result = run_analysis("odom_mirror", "--weights", str(tmp_path / "none.pt"))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("odom_mirror: ") and "none.pt" in lines[0], result.stderr
+
+
 def test_the_mean_reading_is_what_the_mirror_averaging_model_gives_and_the_mirror_reads_the_mirrored_pair(
     load_analysis,
 ):
