@@ -37,6 +37,7 @@ def mirror_readings(model, prev: np.ndarray, curr: np.ndarray, site_index: int) 
     with ``mirror_average`` gives it)."""
     import torch
 
+    from gpr_common.nn import mirror_pair
     from gpr_odom.model import GprOdomNet
 
     single = GprOdomNet(model.cfg.replace(mirror_average=False))
@@ -45,7 +46,7 @@ def mirror_readings(model, prev: np.ndarray, curr: np.ndarray, site_index: int) 
     p, c = torch.from_numpy(np.ascontiguousarray(prev)), torch.from_numpy(np.ascontiguousarray(curr))
     site = torch.full((p.shape[0],), site_index, dtype=torch.long)
     with torch.inference_mode():
-        out = {"as recorded": single(p, c, site), "mirrored": single(c.flip(-1), p.flip(-1), site)}
+        out = {"as recorded": single(p, c, site), "mirrored": single(*mirror_pair(p, c), site)}
     out["mean"] = 0.5 * (out["as recorded"] + out["mirrored"])
     return {k: np.maximum(v.numpy().astype(np.float64), 0.0) for k, v in out.items()}
 

@@ -1,4 +1,5 @@
-"""Network layers both GPR networks (GPR-OdomNet, HVS-Net) use. Imports torch: only the networks import it."""
+"""Network layers and pair operations both GPR networks (GPR-OdomNet, HVS-Net) use. Imports torch: only the
+networks import it."""
 
 from __future__ import annotations
 
@@ -25,3 +26,12 @@ class MaxPool2x2(nn.Module):
             torch.maximum(x[:, :, 0::2, 0::2], x[:, :, 1::2, 0::2]),
             torch.maximum(x[:, :, 0::2, 1::2], x[:, :, 1::2, 1::2]),
         )
+
+
+def mirror_pair(prev: torch.Tensor, curr: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The mirror image of B-scan pairs: the pair's block reversed along the track, i.e. the same ground passed
+    backwards over the same distance: ``curr`` reversed becomes the first window, ``prev`` reversed the second.
+
+    Shape: prev, curr ``(..., R, W)`` -> the mirrored prev, curr ``(..., R, W)``.
+    """
+    return curr.flip(-1), prev.flip(-1)

@@ -28,7 +28,7 @@ import torch
 from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
-from gpr_common.nn import MaxPool2x2
+from gpr_common.nn import MaxPool2x2, mirror_pair
 from gpr_odom.config import ModelConfig
 from gpr_odom.errors import OdomInputError
 from gpr_odom.focus import interp_matrix
@@ -344,7 +344,8 @@ class GprOdomNet(nn.Module):
             return self._read(prev, curr, site)
         b = prev.shape[0]
         both = None if site is None else torch.cat([site, site])
-        dist, log_var = self._read(torch.cat([prev, curr.flip(-1)]), torch.cat([curr, prev.flip(-1)]), both)
+        m_prev, m_curr = mirror_pair(prev, curr)
+        dist, log_var = self._read(torch.cat([prev, m_prev]), torch.cat([curr, m_curr]), both)
         dist = 0.5 * (dist[:b] + dist[b:])
         if log_var is not None:
             log_var = torch.logaddexp(log_var[:b], log_var[b:]) - math.log(2.0)

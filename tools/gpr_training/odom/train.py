@@ -54,6 +54,7 @@ import numpy as np
 import torch
 
 from gpr_common.errors import ConfigError
+from gpr_common.nn import mirror_pair
 from gpr_odom.config import ModelConfig
 from gpr_odom.model import GprOdomNet, parameter_count
 from gpr_odom.velocity import VarianceModel, fit_variance_model
@@ -304,7 +305,8 @@ def superpose_mirror(prev: torch.Tensor, curr: torch.Tensor) -> tuple[torch.Tens
     ``curr + mirror(prev)``, both ``(B, R, W)``: mirroring the block swaps and mirrors the windows,
     and maps the interval between the two window centres onto itself (same label).
     """
-    return prev + curr.flip(-1), curr + prev.flip(-1)
+    m_prev, m_curr = mirror_pair(prev, curr)
+    return prev + m_prev, curr + m_curr
 
 
 @torch.no_grad()
@@ -464,7 +466,8 @@ def train_odomnet(
                     both = superpose_mirror(prev, curr)
                     prev, curr = torch.where(sup, both[0], prev), torch.where(sup, both[1], curr)
                 flip = torch.from_numpy(rng.random(n) < tcfg.flip_prob).to(device)[:, None, None]
-                prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
+                m_prev, m_curr = mirror_pair(prev, curr)
+                prev, curr = torch.where(flip, m_prev, prev), torch.where(flip, m_curr, curr)
                 if tcfg.noise_std > 0:
                     sigma = torch.from_numpy(rng.random(n, dtype=np.float32) * tcfg.noise_std).to(device)
                     sigma = sigma[:, None, None]

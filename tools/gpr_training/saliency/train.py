@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from gpr_common.nn import mirror_pair
 from gpr_saliency.config import HvsModelConfig
 from gpr_saliency.model import HvsNet, parameter_count
 from gpr_training.epochs import EpochRun
@@ -408,7 +409,8 @@ def train_hvsnet(
                     continue
                 prev, curr = pair_batch(data, b, device)
                 flip = torch.from_numpy(rng.random(b.size) < tcfg.flip_prob).to(device)[:, None, None]
-                prev, curr = (torch.where(flip, curr.flip(-1), prev), torch.where(flip, prev.flip(-1), curr))
+                m_prev, m_curr = mirror_pair(prev, curr)
+                prev, curr = torch.where(flip, m_prev, prev), torch.where(flip, m_curr, curr)
                 mirror = torch.from_numpy(rng.random(b.size) < tcfg.mirror_prob).to(device)[:, None, None]
                 prev, curr = (
                     torch.where(mirror, prev.flip(-1), prev),
