@@ -25,6 +25,13 @@ It also prints the scale floor of the wave speed: a reader that converts with th
 With ``--weights`` (default: the shipped GPR-OdomNet) it also prints the network's RMSE on the pairs
 that are not empty, moving ones only, beside the wheel encoder's on the same pairs: what is left
 to the reader where the traces can say.
+
+Last, on the pairs the HVS gate keeps (``--saliency-weights-dir``, default the shipped gate), the figures
+``gpr-loc evaluate`` reports there, the slope on the moving ones and the mean |per-sequence scale bias|, for
+the reader of the block's mean speed beside the network and the wheel, and the scale bias's noise floor: an
+unbiased reader whose errors are independent with sigma ``--sigma-cm`` per pair still has a per-sequence
+bias, the mean of its errors over the sequence's kept pairs (`noise_bias_floor`); with a few dozen to a few
+hundred kept pairs per sequence that is not small.
 """
 
 from __future__ import annotations
@@ -41,6 +48,8 @@ if TYPE_CHECKING:
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
 STANDING_M = 0.01
+MOVING_M = 0.05
+"""Pairs whose true distance is at least this count as moving in the slope (as in `gpr-loc evaluate`)."""
 
 
 def wave_speed_bias(truth: Truth, site_speed_mpns: float) -> float:
@@ -49,6 +58,18 @@ def wave_speed_bias(truth: Truth, site_speed_mpns: float) -> float:
     d = np.abs(np.diff(truth.trace_abs_dist_m))
     v = truth.trace_wave_speed_mpns[1:]
     return float(np.sum(d * site_speed_mpns / v) / max(float(np.sum(d)), 1e-12) - 1.0)
+
+
+def noise_bias_floor(true_m: np.ndarray, sequence: np.ndarray, sigma_m: float) -> float:
+    """Mean over the sequences of E|b_s| for an unbiased reader with independent N(0, sigma_m^2) errors on each
+    of the pairs with true distances ``true_m`` (N,) [m] of sequences ``sequence`` (N,): its per-sequence scale
+    bias ``b_s = sum(e) / sum(|true|)`` is normal with sd ``sigma_m * sqrt(n_s) / sum(|true|)``, whose mean
+    absolute value is sqrt(2 / pi) times that. Sequences whose true distances sum to 0 are left out."""
+    t = np.abs(np.asarray(true_m, dtype=np.float64))
+    seq = np.asarray(sequence)
+    sds = [sigma_m * np.sqrt(np.sum(seq == s)) / np.sum(t[seq == s]) for s in np.unique(seq)
+           if np.sum(t[seq == s]) > 0]
+    return float(np.sqrt(2.0 / np.pi) * np.mean(sds)) if sds else float("nan")
 
 
 def _say(line: str) -> None:
@@ -65,27 +86,38 @@ def main(argv: list[str] | None = None) -> int:
                         help="benchmark sequences, generated there when missing (default data/benchmark)")
     parser.add_argument("--empty-snr", type=float, default=EMPTY_SNR, help="matched-filter SNR of a pair's "
                         f"reflector echoes below which it counts as empty (default {EMPTY_SNR:g})")
+    parser.add_argument("--saliency-weights-dir", type=Path, default=None, metavar="DIR",
+                        help="folder of HVS-Net weights hvs.pt for the gate (default: the shipped)")
+    parser.add_argument("--sigma-cm", type=float, default=2.0, help="per-pair error of the unbiased reader "
+                        "whose scale bias on the kept pairs is the noise floor (default 2, the HVS-gated target)")
     args = parser.parse_args(argv)
 
+    from gpr_eval.pipeline import ModelPaths, PipelineConfig
     from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS
     from gpr_odom.inference import OdomEstimator
+    from gpr_saliency.inference import SaliencyGate
     from gpr_sim.benchmark import ensure_folders, load_benchmark
     from gpr_sim.truth import load_truth
     from gpr_training.odom.dataset import load_pairs
 
     rows: dict[str, list[np.ndarray]] = {}
     scale_floor: dict[str, list[float]] = {}
+    gate = SaliencyGate.from_file(ModelPaths(saliency_dir=args.saliency_weights_dir).gate_path("hvs"),
+                                  variant="hvs", threshold=PipelineConfig().saliency.threshold)
     entries = load_benchmark().select(split=args.split)
-    for entry, folder in zip(entries, ensure_folders(entries, args.data_dir, say=_say), strict=True):
+    for n, (entry, folder) in enumerate(zip(entries, ensure_folders(entries, args.data_dir, say=_say),
+                                            strict=True)):
         sp, = load_pairs([folder])
         ok = sp.labels.valid
         z = load_truth(folder)
         snr = pair_snr(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
         mean_m = block_mean_m(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
         est = OdomEstimator.from_file(args.weights, site=entry.site)
-        net, _ = est.estimate_batch(sp.windows[sp.prev_idx[ok]].astype(np.float32),
-                                    sp.windows[sp.curr_idx[ok]].astype(np.float32))
-        cols = (np.abs(sp.labels.dist_m[ok]), np.abs(sp.labels.wheel_m[ok]), net, snr, mean_m)
+        prev, curr = sp.windows[sp.prev_idx[ok]].astype(np.float32), sp.windows[sp.curr_idx[ok]].astype(np.float32)
+        net, _ = est.estimate_batch(prev, curr)
+        _, kept = gate.decide_batch(prev, curr)
+        cols = (np.abs(sp.labels.dist_m[ok]), np.abs(sp.labels.wheel_m[ok]), net, snr, mean_m, kept,
+                np.full(net.size, n))
         for key in (entry.site, "overall"):
             rows.setdefault(key, []).append(np.stack(cols))
         scale_floor.setdefault(entry.site, []).append(wave_speed_bias(z, SITE_WAVE_SPEEDS_MPNS[entry.site]))
@@ -97,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     for key in (*SITES, "overall"):
         if key not in rows:
             continue
-        truth, wheel, net, snr, mean_m = np.concatenate(rows[key], axis=1)
+        truth, wheel, net, snr, mean_m, _, _ = np.concatenate(rows[key], axis=1)
         empty = snr < args.empty_snr
         # per site the best constant on its empty pairs (overall: each site's own)
         floor_sse = floor0_sse = 0.0
@@ -105,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
             site_rows = rows.get(site, [])
             if not site_rows:
                 continue
-            t_s, _, _, s_s, _ = np.concatenate(site_rows, axis=1)
+            t_s, _, _, s_s, *_ = np.concatenate(site_rows, axis=1)
             e_s = t_s[s_s < args.empty_snr]
             floor_sse += float(np.sum((e_s - e_s.mean()) ** 2)) if e_s.size else 0.0
             floor0_sse += float(np.sum(e_s**2))
@@ -120,7 +152,38 @@ def main(argv: list[str] | None = None) -> int:
               f"{rmse(wheel[readable], truth[readable]):6.2f} {rmse(net, truth):7.2f}")
     print("scale floor of the wave speed, mean |per-sequence bias| [%]: "
           + ", ".join(f"{site} {100 * np.mean(np.abs(b)):.2f}" for site, b in scale_floor.items()))
+    _print_kept(rows, args.sigma_cm)
     return 0
+
+
+def _print_kept(rows: dict[str, list[np.ndarray]], sigma_cm: float) -> None:
+    """The table on the pairs the HVS gate keeps: per group, the slope on the moving ones and the mean
+    |per-sequence scale bias| of the block-mean reader, the network and the wheel, and the noise floors."""
+    from gpr_eval.report import reading_slope
+    from gpr_training.odom.metrics import displacement_metrics
+
+    print(f"\non the pairs the HVS gate keeps: slope on the moving ones (truth >= {100 * MOVING_M:g} cm) and mean "
+          "|per-sequence scale bias| [%]; noise floor: that bias for an unbiased reader with independent errors of "
+          f"{sigma_cm:g} cm per pair / of the network's RMSE there")
+    print(f"{'group':8s} {'kept':>5s} {'per seq':>7s} | {'slope: block mean':>17s} {'net':>5s} | "
+          f"{'bias: block mean':>16s} {'net':>5s} {'wheel':>5s} | {'noise floor':>11s} {'@ net':>5s} {'net cm':>6s}")
+    for key in (*SITES, "overall"):
+        if key not in rows:
+            continue
+        truth, wheel, net, _, mean_m, kept, seq = np.concatenate(rows[key], axis=1)
+        kept = kept.astype(bool)
+        if not kept.any():
+            continue
+        moving = kept & (truth >= MOVING_M)
+        b_mean, b_net, b_wheel = (100 * displacement_metrics(est, truth, seq, mask=kept).mean_abs_bias
+                                  for est in (mean_m, net, wheel))
+        net_sigma = float(np.sqrt(np.mean((net[kept] - truth[kept]) ** 2)))
+        floor, floor_net = (100 * noise_bias_floor(truth[kept], seq[kept], sigma) for sigma in (sigma_cm / 100,
+                                                                                            net_sigma))
+        per_seq = kept.sum() / np.unique(seq[kept]).size
+        print(f"{key:8s} {int(kept.sum()):5d} {per_seq:7.0f} | {reading_slope(mean_m[moving], truth[moving]):17.3f} "
+              f"{reading_slope(net[moving], truth[moving]):5.3f} | {b_mean:16.2f} {b_net:5.2f} {b_wheel:5.2f} | "
+              f"{floor:11.2f} {floor_net:5.2f} {100 * net_sigma:6.2f}")
 
 
 if __name__ == "__main__":

@@ -29,5 +29,22 @@ def test_its_help_names_the_split_the_data_folder_and_the_empty_threshold(run_an
     result = run_analysis("gpr_floor", "--help")
     assert result.returncode == 0, result.stderr
     assert "usage: gpr_floor.py" in result.stdout
-    for option in ("--split {val,test}", "--data-dir", "--empty-snr", "--weights"):
+    for option in ("--split {val,test}", "--data-dir", "--empty-snr", "--weights", "--saliency-weights-dir",
+                   "--sigma-cm"):
         assert option in result.stdout
+
+
+def test_the_noise_floor_of_the_scale_bias_is_the_mean_absolute_bias_of_an_unbiased_noisy_reader(floor):
+    rng = np.random.default_rng(3)
+    true = rng.uniform(0.05, 0.4, 300)
+    seq = np.repeat(["a", "b", "c"], [40, 100, 160])
+    sigma = 0.02
+    biases = []
+    for _ in range(4000):
+        err = rng.normal(0.0, sigma, true.size)
+        biases.append([np.sum(err[seq == s]) / np.sum(true[seq == s]) for s in ("a", "b", "c")])
+    monte_carlo = float(np.mean(np.abs(biases)))
+    assert floor.noise_bias_floor(true, seq, sigma) == pytest.approx(monte_carlo, rel=0.03)
+    assert floor.noise_bias_floor(true, seq, 2 * sigma) == pytest.approx(2 * floor.noise_bias_floor(true, seq, sigma))
+    assert floor.noise_bias_floor(true[seq == "c"], seq[seq == "c"], sigma) < floor.noise_bias_floor(
+        true[seq == "a"], seq[seq == "a"], sigma)  # more pairs, smaller floor
