@@ -74,7 +74,7 @@ def _report(args: argparse.Namespace) -> int:
     from gpr_eval.config import EvalConfig
     from gpr_eval.errors import ModelsError
     from gpr_eval.pipeline import ModelPaths, PipelineConfig, prepare_sequence
-    from gpr_eval.report import bias_table, displacement_table, reading_table
+    from gpr_eval.report import reader_summary_lines
     from gpr_odom.weights import load_weights
     from gpr_sim.benchmark import ensure_folders, load_benchmark
 
@@ -99,12 +99,8 @@ def _report(args: argparse.Namespace) -> int:
     for reading in READINGS:
         results = [SimpleNamespace(name=p.name, site=p.site, pairs=dataclasses.replace(p.pairs, dist_m=r[reading]))
                    for p, r in sequences]
-        rmse, slope, bias = displacement_table(results), reading_table(results), bias_table(results)
         print(reading)
-        for group, row in rmse.items():
-            print(f"  {group:8s} all {row['odomnet']['rmse_cm']:6.2f}  HVS-gated {row['hvs']['rmse_cm']:5.2f}  "
-                  f"slope {slope[group]['odomnet']['slope_salient']:.3f}  scale bias {bias[group]['gpr']:5.2f} "
-                  f"({bias[group]['wheel_encoder_salient_pairs']:.2f})")
+        print("\n".join(reader_summary_lines(results)))
     return 0
 
 

@@ -60,7 +60,7 @@ def _report(args: argparse.Namespace) -> int:
     from gpr_eval.config import EvalConfig
     from gpr_eval.errors import ModelsError
     from gpr_eval.pipeline import ModelPaths, PipelineConfig, prepare_sequence
-    from gpr_eval.report import bias_table, displacement_table, reading_table
+    from gpr_eval.report import reader_summary_lines
     from gpr_odom.inference import OdomEstimator
     from gpr_sim.benchmark import ensure_folders, load_benchmark
     from gpr_training.odom.metrics import displacement_metrics
@@ -105,12 +105,8 @@ def _report(args: argparse.Namespace) -> int:
         print(f"  {'':8s} B {' '.join(f'{100 * b[n]:+6.2f}' for n in names)}   correlation {run_agreement(a, b):+.2f}")
     print("cm per pair, slope on the salient moving pairs, mean |scale bias| % on the salient pairs (the wheel's)")
     for key, results in readers.items():
-        rmse, slope, bias = displacement_table(results), reading_table(results), bias_table(results)
         print(key)
-        for group, row in rmse.items():
-            print(f"  {group:8s} all {row['odomnet']['rmse_cm']:6.2f}  HVS-gated {row['hvs']['rmse_cm']:5.2f}  "
-                  f"slope {slope[group]['odomnet']['slope_salient']:.3f}  scale bias {bias[group]['gpr']:5.2f} "
-                  f"({bias[group]['wheel_encoder_salient_pairs']:.2f})")
+        print("\n".join(reader_summary_lines(results)))
     return 0
 
 

@@ -342,6 +342,18 @@ def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dic
     return out
 
 
+def reader_summary_lines(results: Sequence, *, gate_variant: str = "hvs") -> list[str]:  # noqa: ANN001
+    """One line per site and overall of GPR-OdomNet's figures (the analyses' summary): Table I's RMSE over all
+    pairs and over the gate's [cm], the slope on the salient moving pairs, and the mean |per-sequence scale bias|
+    on the salient pairs [%] with the wheel encoder's on them in brackets."""
+    rmse, slope = displacement_table(results), reading_table(results, gate_variant=gate_variant)
+    bias = bias_table(results, gate_variant=gate_variant)
+    return [f"  {group:8s} all {row['odomnet']['rmse_cm']:6.2f}  {gate_variant.upper()}-gated "
+            f"{row[gate_variant]['rmse_cm']:5.2f}  slope {slope[group]['odomnet']['slope_salient']:.3f}  "
+            f"scale bias {bias[group]['gpr']:5.2f} ({bias[group]['wheel_encoder_salient_pairs']:.2f})"
+            for group, row in rmse.items()]
+
+
 def classifier_table(results: Sequence) -> dict[str, dict[str, dict[str, float | int | None]]]:  # noqa: ANN001
     """Each gate's precision and recall per site and overall against the test pairs' labels
     (`gpr_training.saliency.labels.odom_error_labels` with the default `max_error_m`, on the odometry model

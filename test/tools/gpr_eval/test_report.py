@@ -9,6 +9,7 @@ import pytest
 
 from gpr_eval.config import MODES, REFERENCE_MODES
 from gpr_eval.errors import ResultsError
+from gpr_eval.pairs import PairTable
 from gpr_eval.report import (
     PAPER_TABLE_TWO,
     above_imu_we_line,
@@ -19,6 +20,7 @@ from gpr_eval.report import (
     intervals,
     load_results,
     ordering,
+    reader_summary_lines,
     reading_slope,
     render_markdown,
     steps_line,
@@ -255,3 +257,25 @@ def test_bootstrap_intervals_hold_the_weighted_ate_and_a_difference_that_never_c
     assert "continuous − IMU+WE [-0.100, -0.100] m (excludes 0)" in difference_sentence(doc, "overall")
     assert "intermittent − continuous" in difference_sentence(doc, "overall")
     assert "(includes 0)" in difference_sentence(doc, "overall")
+
+
+def _reading(name: str, true_m: np.ndarray, dist_m: np.ndarray, salient: np.ndarray):
+    from types import SimpleNamespace
+
+    n = true_m.size
+    table = PairTable(pair_index=np.arange(n), t_prev_ns=np.arange(n), t_curr_ns=np.arange(n) + 1,
+                      t_emit_ns=np.arange(n) + 2, dist_m=dist_m, variance_m2=np.full(n, 1e-4), sign=np.ones(n),
+                      scores={"hvs": salient.astype(float)}, salient={"hvs": salient}, true_m=true_m,
+                      wheel_m=true_m.copy(), valid=np.ones(n, bool))
+    return SimpleNamespace(name=name, site="nsh_h", pairs=table)
+
+
+def test_the_reader_summary_line_gives_a_reader_ten_per_cent_long_its_rmse_slope_and_scale_bias():
+    true = np.linspace(0.1, 0.3, 40)
+    kept = np.arange(40) % 2 == 0
+    results = [_reading(name, true, 1.1 * true, kept) for name in ("a", "b")]
+    lines = reader_summary_lines(results)
+    assert [line.split()[0] for line in lines] == ["nsh_h", "overall"]
+    rms_all, rms_kept = 10 * np.sqrt(np.mean(true**2)), 10 * np.sqrt(np.mean(true[kept] ** 2))  # cm: 10 % of it
+    assert lines[1] == (f"  overall  all {rms_all:6.2f}  HVS-gated {rms_kept:5.2f}  slope 1.100  "
+                        f"scale bias {10.0:5.2f} ({0.0:.2f})")
