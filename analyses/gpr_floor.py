@@ -27,11 +27,11 @@ that are not empty, moving ones only, beside the wheel encoder's on the same pai
 to the reader where the traces can say.
 
 Last, on the pairs the HVS gate keeps (``--saliency-weights-dir``, default the shipped gate), the figures
-``gpr-loc evaluate`` reports there, the slope on the moving ones and the mean |per-sequence scale bias|, for
-the reader of the block's mean speed beside the network and the wheel, and the scale bias's noise floor: an
-unbiased reader whose errors are independent with sigma ``--sigma-cm`` per pair still has a per-sequence
-bias, the mean of its errors over the sequence's kept pairs (`noise_bias_floor`); with a few dozen to a few
-hundred kept pairs per sequence that is not small.
+``gpr-loc evaluate`` reports there, the slope on the moving ones and the mean |per-sequence scale bias|, for the
+reader of the block's mean speed beside the network (and the network with each site's scale set on those pairs, an
+oracle) and the wheel, and the scale bias's noise floor: an unbiased reader whose errors are independent with
+sigma ``--sigma-cm`` per pair still has a per-sequence bias, the mean of its errors over the sequence's kept pairs
+(`noise_bias_floor`); with a few dozen to a few hundred kept pairs per sequence that is not small.
 """
 
 from __future__ import annotations
@@ -158,15 +158,27 @@ def main(argv: list[str] | None = None) -> int:
 
 def _print_kept(rows: dict[str, list[np.ndarray]], sigma_cm: float) -> None:
     """The table on the pairs the HVS gate keeps: per group, the slope on the moving ones and the mean
-    |per-sequence scale bias| of the block-mean reader, the network and the wheel, and the noise floors."""
+    |per-sequence scale bias| of the block-mean reader, the network, the network with each site's scale set on
+    these very pairs (an oracle: what no calibration of a site's scale can beat) and the wheel, and the noise
+    floors."""
     from gpr_eval.report import reading_slope
     from gpr_training.odom.metrics import displacement_metrics
+
+    oracle: dict[str, list[float]] = {"overall": []}  # per-sequence biases of the network, each site's scale exact
+    for site in SITES:
+        if site in rows:
+            truth, _, net, _, _, kept, seq = np.concatenate(rows[site], axis=1)
+            kept = kept.astype(bool)
+            scaled = net * np.sum(truth[kept]) / max(float(np.sum(net[kept])), 1e-12)
+            oracle[site] = list(displacement_metrics(scaled, truth, seq, mask=kept).bias_by_sequence.values())
+            oracle["overall"] += oracle[site]
 
     print(f"\non the pairs the HVS gate keeps: slope on the moving ones (truth >= {100 * MOVING_M:g} cm) and mean "
           "|per-sequence scale bias| [%]; noise floor: that bias for an unbiased reader with independent errors of "
           f"{sigma_cm:g} cm per pair / of the network's RMSE there")
     print(f"{'group':8s} {'kept':>5s} {'per seq':>7s} | {'slope: block mean':>17s} {'net':>5s} | "
-          f"{'bias: block mean':>16s} {'net':>5s} {'wheel':>5s} | {'noise floor':>11s} {'@ net':>5s} {'net cm':>6s}")
+          f"{'bias: block mean':>16s} {'net':>5s} {'oracle scale':>12s} {'wheel':>5s} | "
+          f"{'noise floor':>11s} {'@ net':>5s} {'net cm':>6s}")
     for key in (*SITES, "overall"):
         if key not in rows:
             continue
@@ -182,7 +194,8 @@ def _print_kept(rows: dict[str, list[np.ndarray]], sigma_cm: float) -> None:
                                                                                             net_sigma))
         per_seq = kept.sum() / np.unique(seq[kept]).size
         print(f"{key:8s} {int(kept.sum()):5d} {per_seq:7.0f} | {reading_slope(mean_m[moving], truth[moving]):17.3f} "
-              f"{reading_slope(net[moving], truth[moving]):5.3f} | {b_mean:16.2f} {b_net:5.2f} {b_wheel:5.2f} | "
+              f"{reading_slope(net[moving], truth[moving]):5.3f} | {b_mean:16.2f} {b_net:5.2f} "
+              f"{100 * np.mean(np.abs(oracle[key])):12.2f} {b_wheel:5.2f} | "
               f"{floor:11.2f} {floor_net:5.2f} {100 * net_sigma:6.2f}")
 
 
