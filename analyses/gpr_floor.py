@@ -43,6 +43,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gpr_common.errors import GprLocError
+
 if TYPE_CHECKING:
     from gpr_sim.truth import Truth
 
@@ -77,7 +79,7 @@ def _say(line: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from gpr_eval.ideal import EMPTY_SNR, block_mean_m, pair_snr
+    from gpr_eval.ideal import EMPTY_SNR
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--split", choices=("val", "test"), default="val", help="benchmark split (default val)")
@@ -91,7 +93,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sigma-cm", type=float, default=2.0, help="per-pair error of the unbiased reader "
                         "whose scale bias on the kept pairs is the noise floor (default 2, the HVS-gated target)")
     args = parser.parse_args(argv)
+    try:
+        return _report(args)
+    except GprLocError as exc:  # missing or bad weights, an unreadable sequence
+        print(f"gpr_floor: {exc}", file=sys.stderr)
+        return 2
 
+
+def _report(args: argparse.Namespace) -> int:
+    from gpr_eval.ideal import block_mean_m, pair_snr
     from gpr_eval.pipeline import ModelPaths, PipelineConfig
     from gpr_odom.focus import SITE_WAVE_SPEEDS_MPNS
     from gpr_odom.inference import OdomEstimator
@@ -105,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     gate = SaliencyGate.from_file(ModelPaths(saliency_dir=args.saliency_weights_dir).gate_path("hvs"),
                                   variant="hvs", threshold=PipelineConfig().saliency.threshold)
     entries = load_benchmark().select(split=args.split)
+    readers = {site: OdomEstimator.from_file(args.weights, site=site) for site in sorted({e.site for e in entries})}
     for n, (entry, folder) in enumerate(zip(entries, ensure_folders(entries, args.data_dir, say=_say),
                                             strict=True)):
         sp, = load_pairs([folder])
@@ -112,9 +123,8 @@ def main(argv: list[str] | None = None) -> int:
         z = load_truth(folder)
         snr = pair_snr(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
         mean_m = block_mean_m(z, sp.t_prev_ns[ok], sp.t_curr_ns[ok], sp.windows.shape[2] // 2)
-        est = OdomEstimator.from_file(args.weights, site=entry.site)
         prev, curr = sp.windows[sp.prev_idx[ok]].astype(np.float32), sp.windows[sp.curr_idx[ok]].astype(np.float32)
-        net, _ = est.estimate_batch(prev, curr)
+        net, _ = readers[entry.site].estimate_batch(prev, curr)
         _, kept = gate.decide_batch(prev, curr)
         cols = (np.abs(sp.labels.dist_m[ok]), np.abs(sp.labels.wheel_m[ok]), net, snr, mean_m, kept,
                 np.full(net.size, n))

@@ -48,3 +48,12 @@ def test_the_noise_floor_of_the_scale_bias_is_the_mean_absolute_bias_of_an_unbia
     assert floor.noise_bias_floor(true, seq, 2 * sigma) == pytest.approx(2 * floor.noise_bias_floor(true, seq, sigma))
     assert floor.noise_bias_floor(true[seq == "c"], seq[seq == "c"], sigma) < floor.noise_bias_floor(
         true[seq == "a"], seq[seq == "a"], sigma)  # more pairs, smaller floor
+
+
+def test_a_missing_gate_or_odometry_weights_file_is_one_line_and_exit_2(run_analysis, tmp_path):
+    for args, named in ((("--saliency-weights-dir", str(tmp_path)), "hvs.pt"),
+                        (("--weights", str(tmp_path / "odomnet.pt")), "odomnet.pt")):
+        result = run_analysis("gpr_floor", *args)
+        assert result.returncode == 2
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("gpr_floor: ") and named in lines[0], result.stderr
