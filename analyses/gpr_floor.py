@@ -50,8 +50,6 @@ if TYPE_CHECKING:
 
 SITES = ("gates_g", "nsh_b", "nsh_h")
 STANDING_M = 0.01
-MOVING_M = 0.05
-"""Pairs whose true distance is at least this count as moving in the slope (as in `gpr-loc evaluate`)."""
 
 
 def wave_speed_bias(truth: Truth, site_speed_mpns: float) -> float:
@@ -171,7 +169,7 @@ def _print_kept(rows: dict[str, list[np.ndarray]], sigma_cm: float) -> None:
     |per-sequence scale bias| of the block-mean reader, the network, the network with each site's scale set on
     these very pairs (an oracle: what no calibration of a site's scale can beat) and the wheel, and the noise
     floors."""
-    from gpr_eval.report import reading_slope
+    from gpr_eval.report import MOVING_M, reading_slope  # moving: as `gpr-loc evaluate` counts it
     from gpr_training.odom.metrics import displacement_metrics
 
     oracle: dict[str, list[float]] = {"overall": []}  # per-sequence biases of the network, each site's scale exact

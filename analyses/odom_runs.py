@@ -73,14 +73,14 @@ def _report(args: argparse.Namespace) -> int:
     if "hvs" not in paths.available()[1]:
         raise ModelsError(f"{paths.gate_path('hvs')}: HVS-Net weights not found (--saliency-weights-dir)")
     config = PipelineConfig(eval=EvalConfig(model_based_reader=False, references=False))
-    folders = ensure_folders(load_benchmark(args.benchmark).select(split=args.split), args.data_dir,
-                             say=lambda line: print(line, file=sys.stderr))
+    entries = load_benchmark(args.benchmark).select(split=args.split)
+    folders = ensure_folders(entries, args.data_dir, say=lambda line: print(line, file=sys.stderr))
+    readers_b = {site: OdomEstimator.from_file(path_b, site=site) for site in sorted({e.site for e in entries})}
     readers: dict[str, list[SimpleNamespace]] = {"A": [], "B": [], "mean": []}
     for i, folder in enumerate(folders, 1):
         prepared = prepare_sequence(folder, config, paths, variants=("hvs",))
-        reader_b = OdomEstimator.from_file(path_b, site=prepared.site or None)
-        dist_b, _ = reader_b.estimate_batch(np.stack([b.prev for b in prepared.bscan]),
-                                            np.stack([b.curr for b in prepared.bscan]))
+        dist_b, _ = readers_b[prepared.site].estimate_batch(np.stack([b.prev for b in prepared.bscan]),
+                                                            np.stack([b.curr for b in prepared.bscan]))
         dist_a = prepared.pairs.dist_m
         for key, dist in (("A", dist_a), ("B", dist_b), ("mean", 0.5 * (dist_a + dist_b))):
             readers[key].append(SimpleNamespace(name=prepared.name, site=prepared.site,
