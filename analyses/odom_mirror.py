@@ -1,4 +1,5 @@
-"""Analysis: GPR-OdomNet's reading of each pair as recorded, of its mirror image, and the mean of the two.
+"""Analysis: GPR-OdomNet's reading of each pair as recorded, of its mirror image, and the mean of the two (and of
+the pair added to its mirror image, the training's superposition, as a third view).
 
 Run (from the repository root):
 
@@ -12,7 +13,9 @@ the benchmark split's sequences (generated into --data-dir when missing) both wa
 and prints, per site and overall, for the three readings: Table I's RMSE over all pairs and over the pairs the HVS
 gate keeps, the slope on the salient moving pairs and GPR's mean |per-sequence scale bias| on the salient pairs
 (the wheel encoder's beside it), as `gpr-loc evaluate` computes them. The mirror is read whatever the weights'
-``mirror_average`` says; "mean" is what weights with it on give.
+``mirror_average`` says; "mean" is what weights with it on give. "superposed" reads the pair added to its mirror image
+(`TrainConfig.superpose_prob`'s augmentation: twice the echoes, the same distance), and "mean of three" averages it
+with the other two: a third view at test time.
 """
 
 from __future__ import annotations
@@ -27,14 +30,14 @@ import numpy as np
 
 from gpr_common.errors import GprLocError
 
-READINGS = ("as recorded", "mirrored", "mean")
+READINGS = ("as recorded", "mirrored", "mean", "superposed", "mean of three")
 
 
 def mirror_readings(model, prev: np.ndarray, curr: np.ndarray, site_index: int) -> dict[str, np.ndarray]:  # noqa: ANN001
     """Unsigned distances (N,) [m] of pairs ``prev``, ``curr`` (N, R, W) by a `GprOdomNet` (eval mode, one
     reading each: its ``mirror_average`` is not used), each clipped at 0 as `OdomEstimator` does: as recorded, of
     the mirror image (``curr`` and ``prev`` reversed along the track, in that order), and their mean (as the model
-    with ``mirror_average`` gives it)."""
+    with ``mirror_average`` gives it), of the pair plus its mirror image (superposed), and the mean of those three."""
     import torch
 
     from gpr_common.nn import mirror_pair
@@ -46,8 +49,11 @@ def mirror_readings(model, prev: np.ndarray, curr: np.ndarray, site_index: int) 
     p, c = torch.from_numpy(np.ascontiguousarray(prev)), torch.from_numpy(np.ascontiguousarray(curr))
     site = torch.full((p.shape[0],), site_index, dtype=torch.long)
     with torch.inference_mode():
-        out = {"as recorded": single(p, c, site), "mirrored": single(*mirror_pair(p, c), site)}
+        m_p, m_c = mirror_pair(p, c)
+        out = {"as recorded": single(p, c, site), "mirrored": single(m_p, m_c, site),
+               "superposed": single(p + m_p, c + m_c, site)}
     out["mean"] = 0.5 * (out["as recorded"] + out["mirrored"])
+    out["mean of three"] = (out["as recorded"] + out["mirrored"] + out["superposed"]) / 3.0
     return {k: np.maximum(v.numpy().astype(np.float64), 0.0) for k, v in out.items()}
 
 

@@ -1,4 +1,4 @@
-"""analyses/odom_mirror.py: its help, and the three readings against the model's own mirror average."""
+"""analyses/odom_mirror.py: its help, and the readings against the model's own mirror average."""
 
 from __future__ import annotations
 
@@ -43,3 +43,7 @@ def test_the_mean_reading_is_what_the_mirror_averaging_model_gives_and_the_mirro
     back = mirror_readings(model, curr[..., ::-1], prev[..., ::-1], 1)
     np.testing.assert_allclose(back["as recorded"], read["mirrored"], rtol=1e-5)
     assert not np.allclose(read["as recorded"], read["mirrored"])
+    # the superposed pair is its own mirror image, and the third view enters the mean of three
+    np.testing.assert_allclose(back["superposed"], read["superposed"], rtol=1e-5)
+    np.testing.assert_allclose(read["mean of three"], (read["as recorded"] + read["mirrored"] + read["superposed"]) / 3,
+                               rtol=1e-6)

@@ -87,8 +87,11 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
                    help="training pairs cut from the trace streams per epoch, any offset and speed factor "
                         f"(0: one pass over the fixed pairs; default {d.pairs_per_epoch})")
     p.add_argument("--loss", choices=LOSSES, default=d.loss,
-                   help="rmse, or beta_nll: the network also regresses its own variance, and pairs it cannot read "
+                   help="rmse; huber: errors beyond --huber-delta count linearly (nearer the median than the mean); "
+                        "or beta_nll: the network also regresses its own variance, and pairs it cannot read "
                         f"weigh less (default {d.loss})")
+    p.add_argument("--huber-delta", type=float, default=d.huber_delta_m, metavar="M",
+                   help=f"huber: the error in metres up to which the loss is quadratic (default {d.huber_delta_m:g})")
     p.add_argument("--model-set", action="extend", nargs="+", default=[], metavar="FIELD=VALUE",
                    help="ModelConfig fields over the architecture's defaults, values read as YAML (depth_pool=2, "
                         "'channels=[16, 32, 64, 64]'); repeatable (default: none)")
@@ -154,7 +157,7 @@ def _main_odom(args: argparse.Namespace) -> int:
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
                        device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch,
-                       loss=args.loss)
+                       loss=args.loss, huber_delta_m=args.huber_delta)
     overrides = preproc_overrides(args.params)
     mcfg = ModelConfig.from_items(args.model_set, option="--model-set", architecture=args.architecture,
                                   variance_head=tcfg.loss == "beta_nll")

@@ -11,7 +11,7 @@ from typing import ClassVar
 
 from gpr_common.config import Config, param
 
-LOSSES = ("rmse", "beta_nll")
+LOSSES = ("rmse", "huber", "beta_nll")
 DEVICES = ("auto", "cpu", "cuda")
 
 
@@ -55,11 +55,16 @@ class TrainConfig(Config):
     )
     batch_size: int = param(64, "pairs per optimiser step", unit="pairs", lo=1, hi=4096)
     loss: str = param(
-        "rmse", "rmse: the root mean squared distance error; beta_nll: the Gaussian negative log-likelihood of "
-        "the distance under the head's own variance, each pair weighted by that variance to the power nll_beta "
-        "(Seitzer et al., 2022), so that pairs the traces cannot read stop dominating the fit (needs "
+        "rmse", "rmse: the root mean squared distance error (the network learns the mean distance given the pair, "
+        "which a pair that might be read two ways pulls towards the label average); huber: the Huber loss with "
+        "huber_delta_m, over huber_delta_m (an error beyond it counts linearly, so the network learns nearer the "
+        "median, which follows the reading wherever it is the likelier one); beta_nll: the Gaussian negative "
+        "log-likelihood of the distance under the head's own variance, each pair weighted by that variance to the "
+        "power nll_beta (Seitzer et al., 2022), so that pairs the traces cannot read stop dominating the fit (needs "
         "ModelConfig.variance_head)", choices=LOSSES,
     )
+    huber_delta_m: float = param(0.01, "huber: the error up to which the loss is quadratic", unit="m",
+                                 lo=1e-4, hi=1.0)
     nll_beta: float = param(0.5, "beta_nll: the exponent of the variance weight (0 = plain NLL, 1 = MSE-like "
                             "gradients for the mean)", lo=0.0, hi=1.0)
     lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)

@@ -1,4 +1,4 @@
-"""Training GPR-OdomNet on labelled pairs: RMSE loss, seeded, validation split, early stopping.
+"""Training GPR-OdomNet on labelled pairs: RMSE (or Huber, or beta-NLL) loss, seeded, validation split, early stopping.
 
 - Split: whole held-out sequences are the validation pairs (``val_sequences``: by default the
   last `TrainConfig.val_sequences` sequences of each site, `gpr_training.splits.validation_sequences`): a subsurface
@@ -412,6 +412,13 @@ def beta_nll(err_m: torch.Tensor, log_var: torch.Tensor, scale_m: torch.Tensor, 
     return torch.mean(nll * torch.exp(beta * lv).detach()) if beta > 0 else torch.mean(nll)
 
 
+def huber(err_m: torch.Tensor, delta_m: float) -> torch.Tensor:
+    """The mean Huber loss of errors ``err_m`` (B,) [m] over ``delta_m``: err^2 / (2 delta) within ±delta,
+    |err| - delta / 2 beyond, so every error beyond delta pulls with the same unit gradient (the median's)."""
+    a = torch.abs(err_m)
+    return torch.mean(torch.where(a <= delta_m, 0.5 * a**2 / delta_m, a - 0.5 * delta_m))
+
+
 def _cosine(done: float) -> float:
     """Learning-rate factor at training progress ``done`` in [0, 1]: cosine from 1 down to 0.05."""
     return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(max(done, 0.0), 1.0)))
@@ -477,7 +484,12 @@ def train_odomnet(
                 pred, log_var = model.forward_with_log_var(prev, curr, torch.from_numpy(site).to(device))
                 err = pred - torch.from_numpy(target).to(device)
                 rmse_t = torch.sqrt(torch.mean(err**2) + 1e-12)
-                loss = rmse_t if log_var is None else beta_nll(err, log_var, model.label_std_m, tcfg.nll_beta)
+                if log_var is not None:
+                    loss = beta_nll(err, log_var, model.label_std_m, tcfg.nll_beta)
+                elif tcfg.loss == "huber":
+                    loss = huber(err, tcfg.huber_delta_m)
+                else:
+                    loss = rmse_t
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()

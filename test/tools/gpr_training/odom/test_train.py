@@ -20,6 +20,7 @@ from gpr_training.odom.train import (
     ROW_NOISE_FLOOR,
     assemble,
     beta_nll,
+    huber,
     pair_batch,
     row_noise,
     row_weights,
@@ -237,6 +238,20 @@ def test_beta_nll_is_the_gaussian_nll_at_beta_0_and_its_variance_optimum_is_the_
         beta_nll(err, lv, scale, 0.5).backward()
         opt.step()
     assert torch.allclose(lv.detach().exp(), err**2, rtol=1e-3)
+
+
+def test_the_huber_loss_is_quadratic_within_delta_linear_beyond_and_its_best_constant_is_near_the_median():
+    err = torch.tensor([0.005, -0.03])
+    assert float(huber(err, 0.01)) == pytest.approx(0.5 * (0.5 * 0.005**2 / 0.01 + 0.03 - 0.005), rel=1e-6)
+    # A reading right on 7 of 10 pairs and the prior's 0 on 3: the mean is 0.7 of the way, the median all of it.
+    target = torch.tensor([0.1] * 7 + [0.0] * 3)
+    c = torch.zeros(1, requires_grad=True)
+    opt = torch.optim.SGD([c], lr=0.002)
+    for _ in range(2000):
+        opt.zero_grad()
+        huber(c - target, 0.01).backward()
+        opt.step()
+    assert float(c) == pytest.approx(0.1, abs=0.01) and float(target.mean()) == pytest.approx(0.07)
 
 
 def test_a_beta_nll_run_trains_a_variance_head_and_is_refused_without_one(two_runs):
