@@ -2,13 +2,15 @@
 
 Run (from the repository root):
 
-    python analyses/odom_rescale.py --min-m 0.05 --out /tmp/odom_moving.pt [--weights FILE]
+    python analyses/odom_rescale.py --min-m 0.05 --out /tmp/odom_moving.pt [--weights FILE] [--gated]
 
 Training ends by setting each site's scale so that the estimates of its validation pairs add up to their
 true distance (`gpr_training.odom.train.calibrate`). This script redoes that step on trained weights
 (default: the shipped ones), over the validation pairs whose true distance is at least ``--min-m``
 (`TrainConfig.calibrate_min_m`; 0 gives back the weights' own scale), and refits the variance model the
-same way. The validation sequences are the ones the weights' manifest names (``data.validation_sequences``,
+same way. With ``--gated`` the scale is set on the validation pairs the HVS gate keeps (``--saliency-weights-dir``,
+default the shipped gate), the pairs intermittent fusion uses, and the variance model still on all of them. The
+validation sequences are the ones the weights' manifest names (``data.validation_sequences``,
 whole training sequences the network never saw), read from ``--data-dir``. It prints per site the standing
 pairs' share and mean reading, the moving pairs' scale bias before and after, and the factor the scale moves
 by, and writes ``--out`` with its manifest.
@@ -47,6 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--min-m", type=float, default=TrainConfig().calibrate_min_m, metavar="M",
                         help="calibrate on the validation pairs whose true distance is at least this [m] (default "
                              "%(default)g: every pair, as training does)")
+    parser.add_argument("--gated", action="store_true",
+                        help="set the scale on the validation pairs the HVS gate keeps only (default: on all)")
+    parser.add_argument("--saliency-weights-dir", type=Path, default=None, metavar="DIR",
+                        help="--gated: folder of HVS-Net weights hvs.pt for the gate (default: the shipped)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), metavar="DIR",
                         help="where the validation sequences are (default data/benchmark)")
     parser.add_argument("--out", type=Path, required=True, metavar="FILE",
@@ -72,7 +78,10 @@ def main(argv: list[str] | None = None) -> int:
     idx = np.arange(len(ts))
     device = torch.device("cpu")
     before = predict(model, ts, idx, device=device).astype(np.float64)
-    _, _, variance = calibrate(model, ts, idx, device=device, min_m=args.min_m)
+    kept = _kept(ts, args.saliency_weights_dir) if args.gated else np.ones(len(ts), dtype=bool)
+    _, _, variance = calibrate(model, ts, idx[kept], device=device, min_m=args.min_m)
+    if args.gated:
+        _, _, variance = calibrate(model, ts, idx, device=device, scale=False)
     after = predict(model, ts, idx, device=device).astype(np.float64)
     true = ts.target_m.astype(np.float64)
     for s, site in enumerate(ts.sites):
@@ -81,17 +90,35 @@ def main(argv: list[str] | None = None) -> int:
             continue
         standing, moving = sel & (true < STANDING_M), sel & (true >= MOVING_M)
         factor = after[sel].sum() / before[sel].sum()
+        gated = sel & kept & (true >= MOVING_M)
+        gated_line = (f"; the kept moving pairs' {_bias_pct(before[gated], true[gated]):+.2f} % before, "
+                      f"{_bias_pct(after[gated], true[gated]):+.2f} % after ({kept[sel].mean():.0%} kept)"
+                      if args.gated and gated.any() else "")
         print(f"{site}: {int(sel.sum())} pairs, {standing.sum() / sel.sum():.1%} standing (read "
               f"{100 * before[standing].mean():.1f} cm on average); the moving pairs' scale bias "
               f"{_bias_pct(before[moving], true[moving]):+.2f} % before, {_bias_pct(after[moving], true[moving]):+.2f} "
-              f"% after: scale x {factor:.4f}")
+              f"% after{gated_line}: scale x {factor:.4f}")
     doc = {k: v for k, v in manifest.items() if k not in ("format", "model_config", "weights_file", "weights_sha256",
                                                           "git_commit", "torch_version", "created_utc")}
     doc["variance_model"] = {k: v.to_list() for k, v in variance.items()}
-    doc["rescaled"] = {"from": str(loaded.path), "min_m": args.min_m, "by": "analyses/odom_rescale.py"}
+    doc["rescaled"] = {"from": str(loaded.path), "min_m": args.min_m, "gated": args.gated,
+                       "by": "analyses/odom_rescale.py"}
     save_weights(args.out, model, doc)
     print(f"wrote {args.out}")
     return 0
+
+
+def _kept(ts, saliency_dir: Path | None) -> np.ndarray:  # noqa: ANN001
+    """(len(ts),) bool: the pairs of training set ``ts`` the HVS gate of ``saliency_dir`` (None: the shipped) keeps,
+    at the graph's default threshold."""
+    from gpr_eval.pipeline import ModelPaths, PipelineConfig
+    from gpr_saliency.inference import SaliencyGate
+
+    gate = SaliencyGate.from_file(ModelPaths(saliency_dir=saliency_dir).gate_path("hvs"), variant="hvs",
+                                  threshold=PipelineConfig().saliency.threshold)
+    prev = ts.windows[ts.prev_idx].astype(np.float32)
+    curr = ts.windows[ts.curr_idx].astype(np.float32)
+    return gate.decide_batch(prev, curr)[1]
 
 
 if __name__ == "__main__":

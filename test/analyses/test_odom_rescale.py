@@ -1,4 +1,5 @@
-"""analyses/odom_rescale.py: its help, and a clear refusal when the weights' validation sequences are missing."""
+"""analyses/odom_rescale.py: its help (the gated rule too), and a clear refusal when the weights' validation
+sequences are missing."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ def test_its_help_names_the_threshold_the_weights_and_the_output(run_analysis):
     result = run_analysis("odom_rescale", "--help")
     assert result.returncode == 0, result.stderr
     assert "usage: python analyses/odom_rescale.py" in result.stdout
-    for option in ("--weights FILE", "--min-m M", "--data-dir DIR", "--out FILE"):
+    for option in ("--weights FILE", "--min-m M", "--gated", "--saliency-weights-dir DIR", "--data-dir DIR",
+                   "--out FILE"):
         assert option in result.stdout
 
 
