@@ -251,7 +251,7 @@ def test_the_huber_loss_is_quadratic_within_delta_linear_beyond_and_its_best_con
         opt.zero_grad()
         huber(c - target, 0.01).backward()
         opt.step()
-    assert float(c) == pytest.approx(0.1, abs=0.01) and float(target.mean()) == pytest.approx(0.07)
+    assert float(c.detach()) == pytest.approx(0.1, abs=0.01) and float(target.mean()) == pytest.approx(0.07)
 
 
 def test_a_beta_nll_run_trains_a_variance_head_and_is_refused_without_one(two_runs):
