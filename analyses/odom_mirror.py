@@ -10,7 +10,7 @@ the same ground passed backwards, the same distance. A network trained with the 
 read both alike; where it does not, the mean of the two readings is a free ensemble
 (`ModelConfig.mirror_average`, which shipped weights use in eval mode). This script reads every labelled pair of
 the benchmark split's sequences (generated into --data-dir when missing) both ways with the weights' own scales
-and prints, per site and overall, for the three readings: Table I's RMSE over all pairs and over the pairs the HVS
+and prints, per site and overall, for each reading: Table I's RMSE over all pairs and over the pairs the HVS
 gate keeps, the slope on the salient moving pairs and GPR's mean |per-sequence scale bias| on the salient pairs
 (the wheel encoder's beside it), as `gpr-loc evaluate` computes them. The mirror is read whatever the weights'
 ``mirror_average`` says; "mean" is what weights with it on give. "superposed" reads the pair added to its mirror image
