@@ -415,8 +415,7 @@ def beta_nll(err_m: torch.Tensor, log_var: torch.Tensor, scale_m: torch.Tensor, 
 def huber(err_m: torch.Tensor, delta_m: float) -> torch.Tensor:
     """The mean Huber loss of errors ``err_m`` (B,) [m] over ``delta_m``: err^2 / (2 delta) within ±delta,
     |err| - delta / 2 beyond, so every error beyond delta pulls with the same unit gradient (the median's)."""
-    a = torch.abs(err_m)
-    return torch.mean(torch.where(a <= delta_m, 0.5 * a**2 / delta_m, a - 0.5 * delta_m))
+    return torch.nn.functional.huber_loss(err_m, torch.zeros_like(err_m), delta=delta_m) / delta_m
 
 
 def _cosine(done: float) -> float:
