@@ -92,6 +92,10 @@ def _odom_arguments(p: argparse.ArgumentParser) -> None:
                         f"weigh less (default {d.loss})")
     p.add_argument("--huber-delta", type=float, default=d.huber_delta_m, metavar="M",
                    help=f"huber: the error in metres up to which the loss is quadratic (default {d.huber_delta_m:g})")
+    p.add_argument("--speed-balance", type=float, default=d.speed_balance, metavar="ALPHA",
+                   help="each training pair's loss weighted by the rarity of its true distance (2 cm bins) to the "
+                        "power ALPHA, a flatter prior for the network (0: off, 1: every bin alike; "
+                        f"default {d.speed_balance:g})")
     p.add_argument("--model-set", action="extend", nargs="+", default=[], metavar="FIELD=VALUE",
                    help="ModelConfig fields over the architecture's defaults, values read as YAML (depth_pool=2, "
                         "'channels=[16, 32, 64, 64]'); repeatable (default: none)")
@@ -139,6 +143,28 @@ def _benchmark_folders(args: argparse.Namespace) -> tuple[list[Path], dict[str, 
     return ensure_folders(entries, args.data_dir), seeds
 
 
+def _distances_line(ts, tcfg) -> str:
+    """One line on the training pairs' true distances: their spread and how unevenly the bins of
+    ``speed_balance_bin_m`` up to the 99th percentile distance hold them (what ``--speed-balance`` flattens)."""
+    import numpy as np
+
+    from gpr_training.odom.train import SpeedWeights
+
+    target = np.abs(ts.target_m[~ts.is_val])
+    if target.size == 0:
+        return "no training pairs"
+    sw = SpeedWeights.fit(target, alpha=tcfg.speed_balance, bin_m=tcfg.speed_balance_bin_m,
+                          max_weight=tcfg.speed_balance_max_weight)
+    inner = sw.share[1 : max(int(np.quantile(target, 0.99) // tcfg.speed_balance_bin_m), 2)] * 100
+    line = (f"training distances: mean {target.mean() * 100:.1f} cm, spread {target.std() * 100:.1f} cm, "
+            f"{sw.share[0] * 100:.1f} % in the first {tcfg.speed_balance_bin_m * 100:g} cm bin (standing), the bins "
+            f"after it up to the 99th percentile {inner.min():.1f}-{inner.max():.1f} % each")
+    if tcfg.speed_balance > 0:
+        w = sw(target)
+        line += f"; --speed-balance {tcfg.speed_balance:g}: loss weights {w.min():.2f}-{w.max():.2f} (mean 1)"
+    return line
+
+
 def _main_odom(args: argparse.Namespace) -> int:
     from gpr_common.errors import ConfigError
     from gpr_odom.config import SITES, ModelConfig
@@ -157,7 +183,8 @@ def _main_odom(args: argparse.Namespace) -> int:
     tcfg = TrainConfig(seed=args.seed, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                        patience=args.patience, time_budget_s=args.time_budget, num_threads=args.threads,
                        device=args.device, val_sequences=args.val_sequences, pairs_per_epoch=args.pairs_per_epoch,
-                       loss=args.loss, huber_delta_m=args.huber_delta)
+                       loss=args.loss, huber_delta_m=args.huber_delta,
+                       speed_balance=args.speed_balance)
     overrides = preproc_overrides(args.params)
     mcfg = ModelConfig.from_items(args.model_set, option="--model-set", architecture=args.architecture,
                                   variance_head=tcfg.loss == "beta_nll")
@@ -178,6 +205,7 @@ def _main_odom(args: argparse.Namespace) -> int:
     print(f"{len(folders)} sequences, {len(ts)} labelled pairs ({int(ts.is_val.sum())} validation"
           f"{f' on {len(val_names)} held-out sequences' if val_names else ', the tail of every sequence'}), "
           f"pairs built in {t_pairs - t_data:.0f} s")
+    print(_distances_line(ts, tcfg))
     log_path = out.with_suffix(".log.jsonl")
     result = train_odomnet(ts, model_cfg=mcfg, train_cfg=tcfg, progress=not args.no_progress,
                            log_path=log_path)

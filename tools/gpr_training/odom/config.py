@@ -67,6 +67,19 @@ class TrainConfig(Config):
                                  lo=1e-4, hi=1.0)
     nll_beta: float = param(0.5, "beta_nll: the exponent of the variance weight (0 = plain NLL, 1 = MSE-like "
                             "gradients for the mean)", lo=0.0, hi=1.0)
+    speed_balance: float = param(
+        0.0, "exponent alpha of the loss weight that flattens the training distances: each training pair's loss "
+        "times (how many training pairs share its speed_balance_bin_m bin of true distance) to the power -alpha, "
+        "normalised to mean 1 (a squared-error network is drawn towards the common distances where it reads "
+        "roughly, so its slope of estimate on truth falls below 1; a flatter prior draws it less); 0 = off, "
+        "1 = every bin weighs alike", lo=0.0, hi=1.0,
+    )
+    speed_balance_bin_m: float = param(0.02, "speed_balance: the width of a bin of true distance", unit="m",
+                                       lo=1e-3, hi=1.0)
+    speed_balance_max_weight: float = param(
+        10.0, "speed_balance: the largest weight of a bin, as a multiple of the smallest (rare distances at the "
+        "edges of the range would otherwise dominate)", lo=1.0, hi=1000.0,
+    )
     lr: float = param(2e-3, "AdamW peak learning rate (cosine decay to 5 % over the run)", lo=1e-6, hi=1.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", lo=0.0, hi=1.0)
     val_sequences: int = param(

@@ -26,6 +26,8 @@
   track and swapped: the same ground passed backwards, the same distance: valid because the target is unsigned) with
   probability `flip_prob`; white Gaussian noise of a per-pair sigma up to `noise_std` on both
   windows; the unknown site with probability `site_dropout` (trains the blind scale).
+- Loss weights (`speed_balance` > 0, `SpeedWeights`): each training pair's loss times the inverse share of its
+  bin of true distance, to the power `speed_balance`: a flatter prior, which the network leans on less.
 - Optimiser: AdamW; the learning rate decays along a cosine to 5 % over the run, the run's
   progress being the larger of epochs done / `epochs` and time spent / `time_budget_s` (so it
   has decayed when either limit ends the run). The validated model is an exponential moving
@@ -403,19 +405,65 @@ def row_weights(ts: TrainingSet, train_idx: np.ndarray, rows: int) -> np.ndarray
     return (out / out.mean(axis=1, keepdims=True)).astype(np.float32)
 
 
-def beta_nll(err_m: torch.Tensor, log_var: torch.Tensor, scale_m: torch.Tensor, beta: float) -> torch.Tensor:
+def _mean(x: torch.Tensor, weight: torch.Tensor | None) -> torch.Tensor:
+    return torch.mean(x) if weight is None else torch.mean(weight * x)
+
+
+def beta_nll(err_m: torch.Tensor, log_var: torch.Tensor, scale_m: torch.Tensor, beta: float,
+             weight: torch.Tensor | None = None) -> torch.Tensor:
     """The beta-weighted Gaussian negative log-likelihood (Seitzer et al., 2022) of errors ``err_m`` (B,) [m]
     under variances ``exp(log_var)`` (B,) [m^2], in units of ``scale_m`` (the label spread): each pair's
-    NLL times its variance (not differentiated) to the power ``beta``, averaged."""
+    NLL times its variance (not differentiated) to the power ``beta``, averaged (each pair times ``weight``
+    (B,) when given)."""
     lv = log_var - 2.0 * torch.log(scale_m)
     nll = 0.5 * (lv + (err_m / scale_m) ** 2 * torch.exp(-lv))
-    return torch.mean(nll * torch.exp(beta * lv).detach()) if beta > 0 else torch.mean(nll)
+    return _mean(nll * torch.exp(beta * lv).detach() if beta > 0 else nll, weight)
 
 
-def huber(err_m: torch.Tensor, delta_m: float) -> torch.Tensor:
+def huber(err_m: torch.Tensor, delta_m: float, weight: torch.Tensor | None = None) -> torch.Tensor:
     """The mean Huber loss of errors ``err_m`` (B,) [m] over ``delta_m``: err^2 / (2 delta) within ±delta,
-    |err| - delta / 2 beyond, so every error beyond delta pulls with the same unit gradient (the median's)."""
-    return torch.nn.functional.huber_loss(err_m, torch.zeros_like(err_m), delta=delta_m) / delta_m
+    |err| - delta / 2 beyond, so every error beyond delta pulls with the same unit gradient (the median's).
+    Each pair times ``weight`` (B,) when given."""
+    each = torch.nn.functional.huber_loss(err_m, torch.zeros_like(err_m), delta=delta_m, reduction="none")
+    return _mean(each, weight) / delta_m
+
+
+def weighted_rmse(err_m: torch.Tensor, weight: torch.Tensor | None = None) -> torch.Tensor:
+    """The root of the mean squared error ``err_m`` (B,) [m], each pair's square times ``weight`` (B,) when given."""
+    return torch.sqrt(_mean(err_m**2, weight) + 1e-12)
+
+
+@dataclass(frozen=True)
+class SpeedWeights:
+    """Loss weights that flatten the distribution of true distances the network trains on.
+
+    A network trained on the squared error learns the mean distance given the pair, so where a pair reads
+    only roughly it is drawn towards the common distances: its slope of estimate on truth falls below 1 by
+    about prior variance / (prior variance + reading variance). Weighting each pair by how rare its distance is
+    makes the effective prior flatter. ``edges_m`` (K + 1,) bin edges [m] of ``bin_m``, ``share`` (K,) the
+    fraction of the pairs in each bin, ``weight`` (K,) the weight of a distance in each bin: share^-alpha, at
+    most ``max_weight`` times the smallest, mean 1 over the training pairs it was fitted on (an empty bin, or a
+    distance beyond the last, gets the cap).
+    """
+
+    edges_m: np.ndarray
+    share: np.ndarray
+    weight: np.ndarray
+
+    @classmethod
+    def fit(cls, target_m: np.ndarray, *, alpha: float, bin_m: float, max_weight: float) -> SpeedWeights:
+        t = np.abs(np.asarray(target_m, np.float64))
+        edges = np.arange(0.0, float(t.max()) + 2 * bin_m, bin_m)
+        counts = np.histogram(t, bins=edges)[0].astype(np.float64)
+        w = np.maximum(counts, 1.0) ** -alpha
+        w = np.where(counts > 0, np.minimum(w, max_weight * w[counts > 0].min()), max_weight * w[counts > 0].min())
+        w /= np.sum(w * counts) / counts.sum()
+        return cls(edges_m=edges, share=counts / counts.sum(), weight=w)
+
+    def __call__(self, target_m: np.ndarray) -> np.ndarray:
+        """(B,) float32 weights of distances ``target_m`` (B,) [m]."""
+        k = np.clip(np.searchsorted(self.edges_m, np.abs(target_m), side="right") - 1, 0, self.weight.size - 1)
+        return self.weight[k].astype(np.float32)
 
 
 def _cosine(done: float) -> float:
@@ -451,6 +499,8 @@ def train_odomnet(
     train_idx = np.flatnonzero(~ts.is_val)
     val_idx = np.flatnonzero(ts.is_val)
     model.set_label_stats(float(ts.target_m[train_idx].mean()), float(ts.target_m[train_idx].std()))
+    weigh = (SpeedWeights.fit(ts.target_m[train_idx], alpha=tcfg.speed_balance, bin_m=tcfg.speed_balance_bin_m,
+                              max_weight=tcfg.speed_balance_max_weight) if tcfg.speed_balance > 0 else None)
     if mcfg.whiten_rows:
         model.row_weight.copy_(torch.from_numpy(row_weights(ts, train_idx, mcfg.rows)))
     model.to(device)
@@ -482,19 +532,20 @@ def train_odomnet(
                 site = np.where(rng.random(n) < tcfg.site_dropout, model.unknown_site, site)
                 pred, log_var = model.forward_with_log_var(prev, curr, torch.from_numpy(site).to(device))
                 err = pred - torch.from_numpy(target).to(device)
-                rmse_t = torch.sqrt(torch.mean(err**2) + 1e-12)
+                rmse_t = weighted_rmse(err.detach())
+                w = None if weigh is None else torch.from_numpy(weigh(target)).to(device)
                 if log_var is not None:
-                    loss = beta_nll(err, log_var, model.label_std_m, tcfg.nll_beta)
+                    loss = beta_nll(err, log_var, model.label_std_m, tcfg.nll_beta, w)
                 elif tcfg.loss == "huber":
-                    loss = huber(err, tcfg.huber_delta_m)
+                    loss = huber(err, tcfg.huber_delta_m, w)
                 else:
-                    loss = rmse_t
+                    loss = weighted_rmse(err, w)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
                 if kept is not model:
                     _ema_update(kept, model, tcfg.ema_decay)
-                losses.append(float(rmse_t.detach()))
+                losses.append(float(rmse_t))
                 if run.over_budget():
                     break
             val_rmse = rmse(predict(kept, ts, val_idx, device=device), ts.target_m[val_idx])

@@ -18,6 +18,7 @@ from gpr_training.odom.config import TrainConfig
 from gpr_training.odom.dataset import pairs_from_sequence
 from gpr_training.odom.train import (
     ROW_NOISE_FLOOR,
+    SpeedWeights,
     assemble,
     beta_nll,
     huber,
@@ -27,6 +28,7 @@ from gpr_training.odom.train import (
     sample_pairs,
     superpose_mirror,
     train_odomnet,
+    weighted_rmse,
 )
 
 
@@ -158,12 +160,14 @@ def test_gpr_loc_train_odom_writes_loadable_weights_a_manifest_and_a_log_with_th
     result = subprocess.run(
         [sys.executable, "-m", "gpr_loc.cli", "train", "odom", "--data", str(tmp_path / "data"),
          "--out", str(out), "--epochs", "1", "--pairs-per-epoch", "64", "--no-progress", "--model-set", "depth_pool=2",
-         "channels=[8, 8, 16, 16]"], capture_output=True,
+         "channels=[8, 8, 16, 16]", "--speed-balance", "1"], capture_output=True,
         text=True, timeout=300,
     )
     assert result.returncode == 0, result.stderr
     assert f"wrote {out}" in result.stdout
+    assert "training distances: mean" in result.stdout and "--speed-balance 1: loss weights" in result.stdout
     manifest = json.loads(out.with_suffix(".json").read_text())
+    assert manifest["train_config"]["speed_balance"] == 1.0
     assert manifest["data"]["source"] == "folders" and len(manifest["data"]["sequences"]) == 2
     assert manifest["train_config"]["epochs"] == 1 and manifest["metrics"]["epochs_run"] == 1
     assert len(out.with_suffix(".log.jsonl").read_text().splitlines()) == 1
@@ -252,6 +256,29 @@ def test_the_huber_loss_is_quadratic_within_delta_linear_beyond_and_its_best_con
         huber(c - target, 0.01).backward()
         opt.step()
     assert float(c.detach()) == pytest.approx(0.1, abs=0.01) and float(target.mean()) == pytest.approx(0.07)
+
+
+def test_speed_weights_at_alpha_1_give_every_bin_of_distance_the_same_total_weight_with_mean_one():
+    # 800 standing pairs, 100 slow ones, 400 common ones in two bins: the slow bin's pairs weigh 8 times a
+    # standing pair's, and within the cap every occupied bin then adds up to the same total.
+    target = np.concatenate([np.zeros(800), np.full(100, 0.05), np.full(200, 0.21), np.full(200, 0.31)])
+    sw = SpeedWeights.fit(target, alpha=1.0, bin_m=0.02, max_weight=10.0)
+    w = sw(target)
+    assert w.mean() == pytest.approx(1.0, rel=1e-6)
+    totals = [w[target == d].sum() for d in (0.0, 0.05, 0.21, 0.31)]
+    assert totals == pytest.approx([totals[0]] * 4, rel=1e-6)
+    assert sw(np.array([5.0]))[0] == pytest.approx(10.0 * w.min())  # beyond the last bin: the cap
+    capped = SpeedWeights.fit(target, alpha=1.0, bin_m=0.02, max_weight=2.0)(target)
+    assert capped[target == 0.05][0] / capped[target == 0.0][0] == pytest.approx(2.0)
+    assert np.allclose(SpeedWeights.fit(target, alpha=0.0, bin_m=0.02, max_weight=10.0)(target), 1.0)
+
+
+def test_weighted_losses_are_the_plain_ones_at_unit_weight_and_weigh_each_pair_by_its_weight():
+    err = torch.tensor([0.02, -0.04, 0.005])
+    ones = torch.ones(3)
+    assert float(weighted_rmse(err, ones)) == pytest.approx(float(torch.sqrt(torch.mean(err**2))), rel=1e-5)
+    assert float(huber(err, 0.01, ones)) == pytest.approx(float(huber(err, 0.01)), rel=1e-6)
+    assert float(weighted_rmse(err, torch.tensor([0.0, 3.0, 0.0]))) == pytest.approx(0.04, rel=1e-5)
 
 
 def test_a_beta_nll_run_trains_a_variance_head_and_is_refused_without_one(two_runs):
