@@ -150,7 +150,7 @@ def _distances_line(ts, tcfg) -> str:
 
     from gpr_training.odom.train import SpeedWeights
 
-    target = np.abs(ts.target_m[~ts.is_val])
+    target = ts.target_m[~ts.is_val]  # unsigned
     if target.size == 0:
         return "no training pairs"
     sw = SpeedWeights.fit(target, alpha=tcfg.speed_balance, bin_m=tcfg.speed_balance_bin_m,

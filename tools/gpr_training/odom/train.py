@@ -455,8 +455,10 @@ class SpeedWeights:
         t = np.abs(np.asarray(target_m, np.float64))
         edges = np.arange(0.0, float(t.max()) + 2 * bin_m, bin_m)
         counts = np.histogram(t, bins=edges)[0].astype(np.float64)
-        w = np.maximum(counts, 1.0) ** -alpha
-        w = np.where(counts > 0, np.minimum(w, max_weight * w[counts > 0].min()), max_weight * w[counts > 0].min())
+        held = counts > 0
+        w = np.full(counts.shape, np.inf)  # empty bins: the cap, below
+        w[held] = counts[held] ** -alpha
+        w = np.minimum(w, max_weight * w[held].min())
         w /= np.sum(w * counts) / counts.sum()
         return cls(edges_m=edges, share=counts / counts.sum(), weight=w)
 
