@@ -41,10 +41,11 @@ demo: setup
 	$(VENV)/bin/gpr-loc demo
 
 # Regenerate the shipped weights in order (benchmark train split, generated into data/benchmark when
-# missing): GPR-OdomNet first, then HVS-Net and its ablations, whose labels come from the odometry errors.
-# Two torch threads: nothing else runs meanwhile.
+# missing): GPR-OdomNet first, then HVS-Net and its ablations, whose labels come from the odometry errors,
+# then the odometry's reading stretch on the pairs that gate keeps. Two torch threads: nothing else runs meanwhile.
 train: setup
-	@start=$$(date +%s); $(VENV)/bin/gpr-loc train odom --threads 2 && $(VENV)/bin/gpr-loc train saliency --threads 2; \
+	@start=$$(date +%s); $(VENV)/bin/gpr-loc train odom --threads 2 && $(VENV)/bin/gpr-loc train saliency --threads 2 \
+	  && $(VENV)/bin/gpr-loc train stretch --threads 2; \
 	  rc=$$?; \
 	  echo "make train: every shipped weight regenerated in $$(( $$(date +%s) - start )) s (exit $$rc)"; exit $$rc
 

@@ -2,18 +2,21 @@
 
 Run (from the repository root):
 
-    python analyses/odom_rescale.py --min-m 0.05 --out /tmp/odom_moving.pt [--weights FILE] [--gated]
+    python analyses/odom_rescale.py --min-m 0.05 --out /tmp/odom_moving.pt [--weights FILE] [--gated] [--stretch]
 
 Training ends by setting each site's scale so that the estimates of its validation pairs add up to their
 true distance (`gpr_training.odom.train.calibrate`). This script redoes that step on trained weights
 (default: the shipped ones), over the validation pairs whose true distance is at least ``--min-m``
 (`TrainConfig.calibrate_min_m`; 0 gives back the weights' own scale), and refits the variance model the
 same way. With ``--gated`` the scale is set on the validation pairs the HVS gate keeps (``--saliency-weights-dir``,
-default the shipped gate), the pairs intermittent fusion uses, and the variance model still on all of them. The
+default the shipped gate), the pairs intermittent fusion uses, and the variance model still on all of them. With
+``--stretch`` each site's estimates are then stretched (`gpr_odom.velocity.ReadingStretch`, the manifest's
+``reading_stretch``) by the inverse of their slope on the truth over the gate-kept moving pairs, about those pairs'
+mean estimate (so the scale is kept), and the variance model is fitted to the stretched estimates. The
 validation sequences are the ones the weights' manifest names (``data.validation_sequences``,
 whole training sequences the network never saw), read from ``--data-dir``. It prints per site the standing
 pairs' share and mean reading, the moving pairs' scale bias before and after, and the factor the scale moves
-by, and writes ``--out`` with its manifest.
+by (with ``--stretch``, the slope and pivot), and writes ``--out`` with its manifest.
 The weights are then evaluated like any other (``gpr-loc evaluate --odom-weights OUT``). Analysis only:
 the shipped weights come from ``gpr-loc train odom``.
 """
@@ -41,6 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     from gpr_odom.weights import load_weights, save_weights
     from gpr_training.odom.config import LabelConfig, TrainConfig
     from gpr_training.odom.dataset import load_pairs
+    from gpr_training.odom.stretch import fit_site_stretches
     from gpr_training.odom.train import assemble, calibrate, predict
 
     parser = argparse.ArgumentParser(prog="python analyses/odom_rescale.py", description=__doc__.split("\n\n")[0])
@@ -51,6 +55,8 @@ def main(argv: list[str] | None = None) -> int:
                              "%(default)g: every pair, as training does)")
     parser.add_argument("--gated", action="store_true",
                         help="set the scale on the validation pairs the HVS gate keeps only (default: on all)")
+    parser.add_argument("--stretch", action="store_true",
+                        help="stretch each site's estimates to slope 1 on the gate-kept moving pairs (default: no)")
     parser.add_argument("--saliency-weights-dir", type=Path, default=None, metavar="DIR",
                         help="--gated: folder of HVS-Net weights hvs.pt for the gate (default: the shipped)")
     parser.add_argument("--data-dir", type=Path, default=Path("data/benchmark"), metavar="DIR",
@@ -78,12 +84,17 @@ def main(argv: list[str] | None = None) -> int:
     idx = np.arange(len(ts))
     device = torch.device("cpu")
     before = predict(model, ts, idx, device=device).astype(np.float64)
-    kept = _kept(ts, args.saliency_weights_dir) if args.gated else np.ones(len(ts), dtype=bool)
+    gate = _kept(ts, args.saliency_weights_dir) if args.gated or args.stretch else None
+    kept = gate if args.gated else np.ones(len(ts), dtype=bool)
     _, _, variance = calibrate(model, ts, idx[kept], device=device, min_m=args.min_m)
     if args.gated:
         _, _, variance = calibrate(model, ts, idx, device=device, scale=False)
     after = predict(model, ts, idx, device=device).astype(np.float64)
     true = ts.target_m.astype(np.float64)
+    stretch = {}
+    for r in fit_site_stretches(after, true, ts.site, ts.sites, gate) if args.stretch else []:
+        if r.stretch is not None:
+            stretch[r.site], variance[r.site] = r.stretch, r.variance
     for s, site in enumerate(ts.sites):
         sel = ts.site == s
         if not sel.any():
@@ -98,10 +109,17 @@ def main(argv: list[str] | None = None) -> int:
               f"{100 * before[standing].mean():.1f} cm on average); the moving pairs' scale bias "
               f"{_bias_pct(before[moving], true[moving]):+.2f} % before, {_bias_pct(after[moving], true[moving]):+.2f} "
               f"% after{gated_line}: scale x {factor:.4f}")
+        if site in stretch:
+            fit = gate & sel & (true >= MOVING_M)
+            print(f"  stretched about {100 * stretch[site].pivot_m:.2f} cm by 1 / {stretch[site].slope:.4f} (the slope "
+                  f"on its {int(fit.sum())} kept moving pairs); their scale bias then "
+                  f"{_bias_pct(stretch[site].apply(np.maximum(after[fit], 0.0)), true[fit]):+.2f} %")
     doc = {k: v for k, v in manifest.items() if k not in ("format", "model_config", "weights_file", "weights_sha256",
                                                           "git_commit", "torch_version", "created_utc")}
     doc["variance_model"] = {k: v.to_list() for k, v in variance.items()}
-    doc["rescaled"] = {"from": str(loaded.path), "min_m": args.min_m, "gated": args.gated,
+    if stretch:
+        doc["reading_stretch"] = {k: v.to_list() for k, v in stretch.items()}
+    doc["rescaled"] = {"from": str(loaded.path), "min_m": args.min_m, "gated": args.gated, "stretch": args.stretch,
                        "by": "analyses/odom_rescale.py"}
     save_weights(args.out, model, doc)
     print(f"wrote {args.out}")

@@ -7,6 +7,8 @@ import pytest
 
 from gpr_odom.errors import OdomInputError, WeightsError
 from gpr_odom.inference import OdomEstimator
+from gpr_odom.velocity import ReadingStretch
+from gpr_odom.weights import load_weights, save_weights
 
 
 @pytest.fixture
@@ -31,6 +33,25 @@ def test_a_site_without_its_own_variance_uses_the_unknown_sites(tiny_weights, pa
     est = OdomEstimator.from_file(tiny_weights, site="gates_g")
     one = est.estimate(pairs[0][0], pairs[1][0])
     assert one.variance_m2 == pytest.approx(4e-4 + (0.05 * one.dist_m) ** 2)
+
+
+def test_a_sites_reading_stretch_in_the_manifest_is_applied_after_the_clip_and_a_bad_one_names_the_file(
+    tiny_weights, pairs, tmp_path
+):
+    loaded = load_weights(tiny_weights)
+    doc = {k: loaded.manifest[k] for k in ("variance_model", "git_commit")}
+    stretched = save_weights(tmp_path / "s" / "odomnet.pt", loaded.model, {**doc, "reading_stretch": {
+        "nsh_b": [0.8, 0.15]}}).with_suffix(".pt")
+    plain = OdomEstimator.from_file(tiny_weights, site="nsh_b").estimate_batch(*pairs)[0]
+    dist, var = OdomEstimator.from_file(stretched, site="nsh_b").estimate_batch(*pairs)
+    np.testing.assert_allclose(dist, ReadingStretch(0.8, 0.15).apply(plain), rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(var, 1e-4 + (0.02 * dist) ** 2)
+    other = OdomEstimator.from_file(stretched, site="nsh_h").estimate_batch(*pairs)[0]  # no stretch of its own
+    np.testing.assert_allclose(other, OdomEstimator.from_file(tiny_weights, site="nsh_h").estimate_batch(*pairs)[0])
+    bad = save_weights(tmp_path / "b" / "odomnet.pt", loaded.model, {**doc, "reading_stretch": {
+        "nsh_b": [-1.0, 0.15]}}).with_suffix(".pt")
+    with pytest.raises(WeightsError, match=r"odomnet.pt: manifest's entry for 'nsh_b': reading stretch must be"):
+        OdomEstimator.from_file(bad, site="nsh_b")
 
 
 def test_wrong_shapes_and_non_finite_windows_are_refused(tiny_weights):

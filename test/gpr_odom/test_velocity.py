@@ -7,9 +7,11 @@ import pytest
 
 from gpr_odom.errors import OdomInputError
 from gpr_odom.velocity import (
+    ReadingStretch,
     VarianceModel,
     WheelDirection,
     direction_from_displacement,
+    fit_reading_stretch,
     fit_variance_model,
     velocity_from_distance,
 )
@@ -51,6 +53,30 @@ def test_fitting_recovers_the_floor_and_relative_error_of_simulated_residuals():
     fitted = fit_variance_model(d, d + rng.normal(0.0, 1.0, d.size) * sigma)
     assert fitted.floor_m2 == pytest.approx(1e-4, rel=0.05)
     assert fitted.rel == pytest.approx(0.1, rel=0.03)
+
+
+def test_a_stretch_fitted_on_a_shrunk_reader_gives_back_slope_one_and_keeps_the_summed_distance():
+    rng = np.random.default_rng(1)
+    true = rng.uniform(0.1, 0.45, 50_000)
+    pred = 0.22 + 0.9 * (true - 0.22) + rng.normal(0.0, 0.01, true.size)  # drawn 10 % towards 22 cm
+    stretch = fit_reading_stretch(pred, true)
+    assert stretch.slope == pytest.approx(0.9, abs=0.005)
+    assert stretch.pivot_m == pytest.approx(pred.mean())
+    out = stretch.apply(pred)
+    assert np.polyfit(true, out, 1)[0] == pytest.approx(1.0, abs=0.005)
+    assert out.sum() == pytest.approx(pred.sum(), rel=1e-9)  # no estimate here stretches below 0
+    assert ReadingStretch.from_list(stretch.to_list()) == stretch
+
+
+def test_a_stretch_clips_at_zero_is_the_identity_at_slope_one_and_refuses_a_reader_that_does_not_rise():
+    np.testing.assert_allclose(ReadingStretch(0.5, 0.2).apply(np.array([0.0, 0.2, 0.3])), [0.0, 0.2, 0.4])
+    np.testing.assert_allclose(ReadingStretch(1.0, 0.2).apply(np.array([0.01, 0.3])), [0.01, 0.3])
+    with pytest.raises(OdomInputError, match="slope > 0"):
+        ReadingStretch.from_list([0.0, 0.2])
+    with pytest.raises(OdomInputError, match="do not rise"):
+        fit_reading_stretch(np.array([0.3, 0.2, 0.1]), np.array([0.1, 0.2, 0.3]))
+    with pytest.raises(OdomInputError, match="varying truth"):
+        fit_reading_stretch(np.array([0.1, 0.2]), np.array([0.2, 0.2]))
 
 
 def test_the_wheel_gives_the_direction_over_an_interval_it_covers():

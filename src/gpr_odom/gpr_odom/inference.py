@@ -1,8 +1,9 @@
 """`OdomEstimator`: windows in, distance and variance out. Used by the node and the offline pipeline.
 
 Pure (numpy + torch, no ROS). The estimate is the network's unsigned distance between the two
-window stamps, clipped at 0, with the variance of the manifest's variance model for the site
-(`gpr_odom.velocity.VarianceModel`); the direction comes from `gpr_odom.velocity`.
+window stamps, clipped at 0 (and stretched by the manifest's ``reading_stretch`` for the site where it
+has one, `gpr_odom.velocity.ReadingStretch`), with the variance of the manifest's variance model for the
+site (`gpr_odom.velocity.VarianceModel`); the direction comes from `gpr_odom.velocity`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import torch
 from gpr_common.arrays import as_windows
 from gpr_odom.errors import OdomInputError, WeightsError
 from gpr_odom.model import GprOdomNet
-from gpr_odom.velocity import VarianceModel
+from gpr_odom.velocity import ReadingStretch, VarianceModel
 from gpr_odom.weights import load_weights
 
 
@@ -40,12 +41,14 @@ class OdomEstimator:
         site: str | None = None,
         model_id: str = "odom:untracked",
         device: str = "cpu",
+        stretch: ReadingStretch | None = None,
     ) -> None:
         self.model = model.to(device).fused()
         self.device = device
         self.site = site or ""
         self._site_index = model.site_index(site)
         self.variance = variance
+        self.stretch = stretch
         self.model_id = model_id
 
     @classmethod
@@ -62,12 +65,15 @@ class OdomEstimator:
         if key not in table:
             what = repr(key) if key else "the unknown site"
             raise WeightsError(f"{loaded.path}: manifest's variance_model has no entry for {what}")
+        stretches = loaded.manifest.get("reading_stretch") or {}
         try:
             variance = VarianceModel.from_list(table[key])
+            stretch = ReadingStretch.from_list(stretches[key]) if key in stretches else None
         except OdomInputError as exc:
-            raise WeightsError(f"{loaded.path}: manifest's variance_model[{key!r}]: {exc}") from None
+            raise WeightsError(f"{loaded.path}: manifest's entry for {key!r}: {exc}") from None
         try:
-            return cls(loaded.model, variance, site=site, model_id=f"odom:{loaded.sha256[:8]}", device=device)
+            return cls(loaded.model, variance, site=site, model_id=f"odom:{loaded.sha256[:8]}", device=device,
+                       stretch=stretch)
         except OdomInputError as exc:
             raise WeightsError(f"{loaded.path}: {exc}") from None
 
@@ -107,4 +113,5 @@ class OdomEstimator:
         with torch.inference_mode():
             p = torch.from_numpy(prev).to(self.device)
             d = self.model(p, torch.from_numpy(curr).to(self.device), site)
-        return np.maximum(d.cpu().numpy().astype(np.float64), 0.0)
+        dist = np.maximum(d.cpu().numpy().astype(np.float64), 0.0)
+        return dist if self.stretch is None else self.stretch.apply(dist)

@@ -6,6 +6,10 @@
   cart and textureless windows, a part growing with the distance: the per-site scale error of
   the wave speed), fitted by non-negative least squares to the squared residuals of the
   validation pairs (`fit_variance_model`). The speed's variance is ``var_d / dt^2``.
+- Stretch of the distance (optional, `ReadingStretch`): a network trained on the squared error reads the
+  mean distance given the pair, drawn towards its common training distances (slope of estimate on truth
+  below 1); a factor graph wants an error that does not depend on the truth. ``d' = max(0, p + (d - p) / s)``
+  undoes a slope s about the pivot p, both fitted on held-out pairs (`fit_reading_stretch`).
 - Direction: a B-scan pair shows how far, not which way (backward motion gives the mirrored
   picture), so the sign is the sign of the wheel encoder's displacement over the same
   interval (`WheelDirection` for the node, `direction_from_displacement` offline), + when the
@@ -62,6 +66,46 @@ def fit_variance_model(
     design = np.stack([np.ones_like(pred), pred**2], axis=1)
     (a, b), _ = nnls(design, r2)
     return VarianceModel(max(float(a), min_floor_m2), float(np.sqrt(b)))
+
+
+@dataclass(frozen=True)
+class ReadingStretch:
+    """``d' = max(0, pivot_m + (d - pivot_m) / slope)`` for a distance estimate d in metres: a reader whose
+    estimates follow the truth with ``slope`` < 1 about ``pivot_m`` is stretched back to slope 1 there."""
+
+    slope: float
+    pivot_m: float
+
+    def apply(self, dist_m: np.ndarray | float) -> np.ndarray:
+        """Stretched distance(s) [m], same shape as ``dist_m``."""
+        d = np.asarray(dist_m, dtype=np.float64)
+        return np.maximum(self.pivot_m + (d - self.pivot_m) / self.slope, 0.0)
+
+    def to_list(self) -> list[float]:
+        return [float(self.slope), float(self.pivot_m)]
+
+    @classmethod
+    def from_list(cls, values: list[float]) -> ReadingStretch:
+        if len(values) != 2 or not all(np.isfinite(values)) or values[0] <= 0 or values[1] < 0:
+            raise OdomInputError(f"reading stretch must be [slope > 0, pivot_m >= 0], got {values!r}")
+        return cls(float(values[0]), float(values[1]))
+
+
+def fit_reading_stretch(pred_m: np.ndarray, true_m: np.ndarray) -> ReadingStretch:
+    """`ReadingStretch` from held-out moving pairs, predicted (N,) and true (N,) unsigned distances [m]: the
+    least-squares slope of prediction on truth (with an intercept), about the mean prediction (so the pairs'
+    summed estimate, and with it the site's scale, is kept)."""
+    pred = np.asarray(pred_m, dtype=np.float64)
+    true = np.asarray(true_m, dtype=np.float64)
+    tc = true - true.mean() if true.size else true
+    if pred.shape != true.shape or pred.ndim != 1 or pred.size < 2 or not np.any(tc):
+        raise OdomInputError(
+            f"fit_reading_stretch: need two equal 1-D arrays of >= 2 with varying truth, got {pred.shape} {true.shape}"
+        )
+    slope = float(np.sum((pred - pred.mean()) * tc) / np.sum(tc * tc))
+    if not slope > 0:
+        raise OdomInputError(f"fit_reading_stretch: the estimates do not rise with the truth (slope {slope:.3g})")
+    return ReadingStretch(slope, float(pred.mean()))
 
 
 @dataclass(frozen=True)

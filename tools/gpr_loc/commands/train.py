@@ -2,10 +2,12 @@
 
     gpr-loc train odom [--out FILE] [--epochs N] [--data PATH ...] ...
     gpr-loc train saliency [--variants ...] [--labels held_out|crossfit] ... | --report
+    gpr-loc train stretch [--odom-weights FILE] [--saliency-weights-dir DIR] [--out FILE]
 
 `odom` trains GPR-OdomNet on the public training split (the benchmark's train seeds, generated
 into --data-dir when missing) or on given CMU-GPR folders, and writes the weights with their
-manifest (default: the shipped weights in src/gpr_odom/gpr_odom/weights/).
+manifest (default: the shipped weights in src/gpr_odom/gpr_odom/weights/). `saliency` trains the gate on
+its errors, and `stretch` then sets the odometry's reading stretch on the pairs that gate keeps.
 """
 
 from __future__ import annotations
@@ -47,6 +49,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_saliency_arguments(saliency)
     saliency.set_defaults(run=main_saliency)
+    from gpr_loc.commands.train_stretch import add_stretch_arguments, main_stretch
+
+    stretch = sub.add_parser(
+        "stretch",
+        help="GPR-OdomNet's reading stretch: each site's estimates to slope 1 on the pairs the HVS gate keeps",
+        description=(
+            "After `gpr-loc train saliency`: on GPR-OdomNet's held-out training sequences, fit each site's "
+            "slope of estimate on truth over the moving pairs the HVS gate keeps, and write the stretch that "
+            "undoes it (about those pairs' mean estimate, so the site's scale stays) and the variance model of "
+            "the stretched estimates into the weights' manifest (the weights are unchanged)."
+        ),
+    )
+    add_stretch_arguments(stretch)
+    stretch.set_defaults(run=main_stretch)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -1,0 +1,62 @@
+"""`gpr-loc train stretch` end to end: the shipped weights and gate on short generated held-out sequences."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gpr_odom.inference import OdomEstimator
+from gpr_odom.velocity import ReadingStretch
+from gpr_odom.weights import read_manifest, shipped_weights_path
+
+
+def _stretch(args):
+    return subprocess.run([sys.executable, "-m", "gpr_loc.cli", "train", "stretch", *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.mark.slow
+def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_and_a_rerun_gives_it_again(tmp_path):
+    from gpr_sim import SimConfig, simulate_to
+
+    data = tmp_path / "data"
+    names = [simulate_to(data, SimConfig(site=site, seed=7, duration_s=30.0)).name for site in ("nsh_b", "nsh_h")]
+    weights = tmp_path / "w" / "odomnet.pt"
+    weights.parent.mkdir()
+    shutil.copy(shipped_weights_path(), weights)
+    doc = read_manifest(shipped_weights_path())
+    doc["data"] = {**doc["data"], "validation_sequences": names}
+    weights.with_suffix(".json").write_text(json.dumps(doc))
+
+    out = tmp_path / "s" / "odomnet.pt"
+    run = _stretch(["--odom-weights", str(weights), "--data-dir", str(data), "--min-pairs", "20", "--out", str(out)])
+    assert run.returncode == 0, run.stderr
+    assert "nsh_h    slope" in run.stdout and "2 held-out training sequences" in run.stdout
+    assert "nsh_b    not stretched:" in run.stdout  # the gate keeps few of its pairs in 30 s
+    stretched = read_manifest(out)
+    assert stretched["weights_sha256"] == doc["weights_sha256"]
+    assert set(stretched["reading_stretch"]) == {"nsh_h"} and stretched["reading_stretch_fit"]["sequences"] == 2
+    assert stretched["variance_model"]["nsh_h"] != doc["variance_model"]["nsh_h"]
+    assert stretched["variance_model"]["nsh_b"] == doc["variance_model"]["nsh_b"]
+
+    rng = np.random.default_rng(0)
+    prev, curr = rng.normal(0, 500.0, (2, 4, 201, 64))
+    plain = OdomEstimator.from_file(weights, site="nsh_h").estimate_batch(prev, curr)[0]
+    np.testing.assert_allclose(OdomEstimator.from_file(out, site="nsh_h").estimate_batch(prev, curr)[0],
+                               ReadingStretch.from_list(stretched["reading_stretch"]["nsh_h"]).apply(plain),
+                               rtol=1e-6, atol=1e-9)
+
+    again = _stretch(["--odom-weights", str(out), "--data-dir", str(data), "--min-pairs", "20"])  # in place
+    assert again.returncode == 0, again.stderr
+    assert read_manifest(out)["reading_stretch"] == stretched["reading_stretch"]  # fitted on the network's readings
+
+
+def test_weights_whose_held_out_sequences_are_missing_are_refused_naming_the_first(tmp_path):
+    run = _stretch(["--data-dir", str(tmp_path)])
+    assert run.returncode != 0 and "Traceback" not in run.stderr
+    assert "held-out training sequences are not in" in run.stderr and "gpr-loc simulate --benchmark train" in run.stderr

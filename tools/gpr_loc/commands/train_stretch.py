@@ -1,0 +1,92 @@
+"""`gpr-loc train stretch`: each site's GPR-OdomNet estimates stretched to slope 1 on the pairs the gate keeps.
+
+    gpr-loc train stretch [--odom-weights FILE] [--saliency-weights-dir DIR] [--out FILE] [--data-dir DIR]
+
+The last step of `make train`, after `gpr-loc train saliency`: `gpr_training.odom.stretch` says what and why.
+Writes the manifest's ``reading_stretch`` and the refitted per-site ``variance_model`` (the weights themselves
+are unchanged), in place or into --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+DEFAULT_DATA_DIR = Path("data/benchmark")
+
+
+def add_stretch_arguments(p: argparse.ArgumentParser) -> None:
+    from gpr_training.odom.stretch import MIN_PAIRS, MOVING_M
+
+    p.add_argument("--odom-weights", type=Path, default=None, metavar="FILE",
+                   help="GPR-OdomNet weights whose manifest gets the stretch (default: the shipped ones)")
+    p.add_argument("--saliency-weights-dir", type=Path, default=None, metavar="DIR",
+                   help="folder of the HVS-Net weights hvs.pt whose decisions pick the pairs (default: the shipped)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="write the weights and the new manifest here (default: the manifest of --odom-weights, "
+                        "in place)")
+    p.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR, metavar="DIR",
+                   help="where the manifest's held-out training sequences are (`gpr-loc simulate --benchmark "
+                        f"train` makes them; default {DEFAULT_DATA_DIR})")
+    p.add_argument("--min-pairs", type=int, default=MIN_PAIRS, metavar="N",
+                   help=f"a site with fewer gate-kept pairs of at least {MOVING_M * 100:g} cm keeps its estimates "
+                        f"(default {MIN_PAIRS})")
+    p.add_argument("--threads", type=int, default=2, metavar="N", help="preprocessing processes (default 2)")
+
+
+def main_stretch(args: argparse.Namespace) -> int:
+    import numpy as np
+    import torch
+
+    from gpr_common.errors import ConfigError
+    from gpr_odom.weights import git_commit, load_weights, save_weights
+    from gpr_saliency.inference import SaliencyGate
+    from gpr_saliency.weights import shipped_weights_path as shipped_gate_path
+    from gpr_training.odom.config import LabelConfig
+    from gpr_training.odom.dataset import load_pairs
+    from gpr_training.odom.stretch import fit_site_stretches
+    from gpr_training.odom.train import assemble, predict
+
+    t0 = time.monotonic()
+    loaded = load_weights(args.odom_weights)
+    model, manifest = loaded.model, dict(loaded.manifest)
+    names = list(manifest.get("data", {}).get("validation_sequences") or [])
+    missing = [n for n in names if not (args.data_dir / n).is_dir()]
+    if not names:
+        raise ConfigError(f"{loaded.path}: its manifest names no held-out training sequences (data."
+                          "validation_sequences): train it with `gpr-loc train odom`")
+    if missing:
+        raise ConfigError(f"{loaded.path}: {len(missing)} of its held-out training sequences are not in "
+                          f"{args.data_dir} (first {missing[0]}); `gpr-loc simulate --benchmark train` makes them")
+    gate_path = args.saliency_weights_dir / "hvs.pt" if args.saliency_weights_dir else shipped_gate_path("hvs")
+    gate = SaliencyGate.from_file(gate_path, variant="hvs")
+    pairs = load_pairs([args.data_dir / n for n in names], labels=LabelConfig(**manifest.get("label_config", {})),
+                       progress=False, workers=args.threads)
+    pre = manifest["preproc_config"]
+    ts = assemble(pairs, sites=model.cfg.sites, val_fraction=float(manifest["train_config"]["val_fraction"]),
+                  window_traces=int(pre["window_traces"]), pair_step_traces=int(pre["pair_step_traces"]),
+                  val_sequences=names, validation_only=True)
+    est = predict(model, ts, np.arange(len(ts)), device=torch.device("cpu"))
+    kept = gate.decide_batch(ts.windows[ts.prev_idx].astype(np.float32), ts.windows[ts.curr_idx].astype(np.float32))[1]
+    results = fit_site_stretches(est, ts.target_m, ts.site, model.cfg.sites, kept, min_pairs=args.min_pairs)
+
+    stretches, variance = {}, dict(manifest["variance_model"])
+    for r in results:
+        if r.stretch is None:
+            print(f"  {r.site:8s} not stretched: {r.reason}")
+            continue
+        stretches[r.site] = r.stretch.to_list()
+        variance[r.site] = r.variance.to_list()
+        print(f"  {r.site:8s} slope {r.stretch.slope:.4f} on {r.n_fit} gate-kept moving pairs: stretched by "
+              f"1 / {r.stretch.slope:.4f} about {100 * r.stretch.pivot_m:.2f} cm; variance floor "
+              f"{100 * np.sqrt(r.variance.floor_m2):.2f} cm, relative {100 * r.variance.rel:.2f} %")
+    manifest.update(reading_stretch=stretches, variance_model=variance,
+                    reading_stretch_fit={"gate": gate.model_id, "sequences": len(names),
+                                         "min_pairs": args.min_pairs, "git_commit": git_commit()})
+    out = args.out if args.out is not None else loaded.path
+    keep = ("format", "model_config", "weights_file", "weights_sha256", "torch_version", "created_utc")
+    mpath = save_weights(out, model, {k: v for k, v in manifest.items() if k not in keep})
+    print(f"{len(names)} held-out training sequences, {len(ts)} pairs, {kept.mean():.0%} kept by {gate.model_id}; "
+          f"wrote {mpath} in {time.monotonic() - t0:.0f} s")
+    return 0

@@ -1,0 +1,64 @@
+"""The reading stretch of trained GPR-OdomNet weights (the manifest's ``reading_stretch``).
+
+A network trained on the squared error reads the mean distance given the pair: where a pair reads only to
+within a few cm, the estimate is drawn towards the common training distances, and its slope on the truth is
+below 1 (about sigma_p^2 / (sigma_p^2 + sigma^2), sigma_p the spread of the training distances). A factor
+graph wants an error that does not depend on the truth. After the HVS gate is trained on the network's
+errors, each site's estimates are stretched back to slope 1 (`gpr_odom.velocity.ReadingStretch`): the slope
+is the least-squares one of estimate on truth over the moving pairs the gate keeps of the held-out training
+sequences (the manifest's ``data.validation_sequences``, whole sequences the network never saw), the pivot
+their mean estimate, so the site's scale, set on all those pairs in training, is kept. The site's variance
+model is then fitted to the stretched estimates of all its held-out pairs, as training fits it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gpr_odom.errors import OdomInputError
+from gpr_odom.velocity import ReadingStretch, VarianceModel, fit_reading_stretch, fit_variance_model
+
+MOVING_M = 0.05
+"""The stretch is fitted on pairs whose true distance is at least this [m] (the reading diagnostics' moving)."""
+MIN_PAIRS = 100
+"""A site with fewer gate-kept moving pairs than this keeps its estimates as they are."""
+
+
+@dataclass(frozen=True)
+class SiteStretch:
+    """One site's outcome: the stretch (None: too few pairs, or estimates that do not rise with the truth), the
+    variance model of the stretched estimates (None with no stretch), the pairs it was fitted on and why not."""
+
+    site: str
+    stretch: ReadingStretch | None
+    variance: VarianceModel | None
+    n_fit: int
+    reason: str = ""
+
+
+def fit_site_stretches(
+    est_m: np.ndarray, true_m: np.ndarray, site: np.ndarray, sites: tuple[str, ...] | list[str], kept: np.ndarray,
+    *, min_m: float = MOVING_M, min_pairs: int = MIN_PAIRS,
+) -> list[SiteStretch]:
+    """Per site of ``sites``: the stretch of held-out pairs' estimates ``est_m`` (N,) [m] (clipped at 0 first, as
+    the estimator does) against their true distances ``true_m`` (N,) [m], ``site`` (N,) int the index into
+    ``sites``, ``kept`` (N,) bool the gate's decisions."""
+    est = np.maximum(np.asarray(est_m, dtype=np.float64), 0.0)
+    true = np.abs(np.asarray(true_m, dtype=np.float64))
+    out = []
+    for s, name in enumerate(sites):
+        sel = np.asarray(site) == s
+        fit = sel & np.asarray(kept, dtype=bool) & (true >= min_m)
+        n = int(fit.sum())
+        if n < min_pairs:
+            out.append(SiteStretch(name, None, None, n, f"{n} kept moving pairs, fewer than {min_pairs}"))
+            continue
+        try:
+            stretch = fit_reading_stretch(est[fit], true[fit])
+        except OdomInputError as exc:
+            out.append(SiteStretch(name, None, None, n, str(exc)))
+            continue
+        out.append(SiteStretch(name, stretch, fit_variance_model(stretch.apply(est[sel]), true[sel]), n))
+    return out
