@@ -17,6 +17,7 @@ DEFAULT_DATA_DIR = Path("data/benchmark")
 
 
 def add_stretch_arguments(p: argparse.ArgumentParser) -> None:
+    from gpr_loc.commands.train import add_params_argument
     from gpr_training.odom.stretch import MIN_PAIRS, MOVING_M
 
     p.add_argument("--odom-weights", type=Path, default=None, metavar="FILE",
@@ -32,6 +33,7 @@ def add_stretch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-pairs", type=int, default=MIN_PAIRS, metavar="N",
                    help=f"a site with fewer gate-kept pairs of at least {MOVING_M * 100:g} cm keeps its estimates "
                         f"(default {MIN_PAIRS})")
+    add_params_argument(p)
     p.add_argument("--threads", type=int, default=2, metavar="N", help="preprocessing processes (default 2)")
 
 
@@ -40,6 +42,7 @@ def main_stretch(args: argparse.Namespace) -> int:
     import torch
 
     from gpr_common.errors import ConfigError
+    from gpr_loc.commands.train import preproc_overrides
     from gpr_odom.weights import git_commit, load_weights, save_weights
     from gpr_saliency.inference import SaliencyGate
     from gpr_saliency.weights import shipped_weights_path as shipped_gate_path
@@ -62,7 +65,7 @@ def main_stretch(args: argparse.Namespace) -> int:
     gate_path = args.saliency_weights_dir / "hvs.pt" if args.saliency_weights_dir else shipped_gate_path("hvs")
     gate = SaliencyGate.from_file(gate_path, variant="hvs")
     pairs = load_pairs([args.data_dir / n for n in names], labels=LabelConfig(**manifest.get("label_config", {})),
-                       progress=False, workers=args.threads)
+                       progress=False, preproc_overrides=preproc_overrides(args.params), workers=args.threads)
     pre = manifest["preproc_config"]
     ts = assemble(pairs, sites=model.cfg.sites, val_fraction=float(manifest["train_config"]["val_fraction"]),
                   window_traces=int(pre["window_traces"]), pair_step_traces=int(pre["pair_step_traces"]),

@@ -13,6 +13,7 @@ import pytest
 from gpr_odom.inference import OdomEstimator
 from gpr_odom.velocity import ReadingStretch
 from gpr_odom.weights import read_manifest, shipped_weights_path
+from gpr_training.odom.dataset import load_pairs
 
 
 def _stretch(args):
@@ -30,6 +31,7 @@ def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_a
     weights.parent.mkdir()
     shutil.copy(shipped_weights_path(), weights)
     doc = read_manifest(shipped_weights_path())
+    doc.pop("reading_stretch", None)  # the network's own readings, as `gpr-loc train odom` writes them
     doc["data"] = {**doc["data"], "validation_sequences": names}
     weights.with_suffix(".json").write_text(json.dumps(doc))
 
@@ -44,9 +46,10 @@ def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_a
     assert stretched["variance_model"]["nsh_h"] != doc["variance_model"]["nsh_h"]
     assert stretched["variance_model"]["nsh_b"] == doc["variance_model"]["nsh_b"]
 
-    rng = np.random.default_rng(0)
-    prev, curr = rng.normal(0, 500.0, (2, 4, 201, 64))
+    sp = load_pairs([data / names[1]])[0]  # nsh_h's pairs
+    prev, curr = (sp.windows[idx[::10]].astype(np.float32) for idx in (sp.prev_idx, sp.curr_idx))
     plain = OdomEstimator.from_file(weights, site="nsh_h").estimate_batch(prev, curr)[0]
+    assert (plain > 0.05).mean() > 0.5  # moving pairs, not stretched into the clip
     np.testing.assert_allclose(OdomEstimator.from_file(out, site="nsh_h").estimate_batch(prev, curr)[0],
                                ReadingStretch.from_list(stretched["reading_stretch"]["nsh_h"]).apply(plain),
                                rtol=1e-6, atol=1e-9)
