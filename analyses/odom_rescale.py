@@ -18,7 +18,8 @@ whole training sequences the network never saw), read from ``--data-dir``. It pr
 pairs' share and mean reading, the moving pairs' scale bias before and after, and the factor the scale moves
 by (with ``--stretch``, the slope and pivot), and writes ``--out`` with its manifest.
 The weights are then evaluated like any other (``gpr-loc evaluate --odom-weights OUT``). Analysis only:
-the shipped weights come from ``gpr-loc train odom``.
+the shipped weights come from ``gpr-loc train odom``, and their stretch from ``gpr-loc train stretch``, which
+fits it on the same pairs the same way (`gpr_training.odom.stretch`) without setting the scale again.
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     true = ts.target_m.astype(np.float64)
     stretch = {}
     for r in fit_site_stretches(after, true, ts.site, ts.sites, gate) if args.stretch else []:
-        if r.stretch is not None:
+        if r.stretch is not None:  # the others keep the variance model calibrate fitted
             stretch[r.site], variance[r.site] = r.stretch, r.variance
     for s, site in enumerate(ts.sites):
         sel = ts.site == s

@@ -76,11 +76,12 @@ def main_stretch(args: argparse.Namespace) -> int:
 
     stretches, variance = {}, dict(manifest["variance_model"])
     for r in results:
+        if r.variance is not None:
+            variance[r.site] = r.variance.to_list()
         if r.stretch is None:
             print(f"  {r.site:8s} not stretched: {r.reason}")
             continue
         stretches[r.site] = r.stretch.to_list()
-        variance[r.site] = r.variance.to_list()
         print(f"  {r.site:8s} slope {r.stretch.slope:.4f} on {r.n_fit} gate-kept moving pairs: stretched by "
               f"1 / {r.stretch.slope:.4f} about {100 * r.stretch.pivot_m:.2f} cm; variance floor "
               f"{100 * np.sqrt(r.variance.floor_m2):.2f} cm, relative {100 * r.variance.rel:.2f} %")
@@ -88,8 +89,8 @@ def main_stretch(args: argparse.Namespace) -> int:
                     reading_stretch_fit={"gate": gate.model_id, "sequences": len(names),
                                          "min_pairs": args.min_pairs, "git_commit": git_commit()})
     out = args.out if args.out is not None else loaded.path
-    keep = ("format", "model_config", "weights_file", "weights_sha256", "torch_version", "created_utc")
-    mpath = save_weights(out, model, {k: v for k, v in manifest.items() if k not in keep})
+    rewritten = ("format", "model_config", "weights_file", "weights_sha256", "torch_version", "created_utc")
+    mpath = save_weights(out, model, {k: v for k, v in manifest.items() if k not in rewritten})
     print(f"{len(names)} held-out training sequences, {len(ts)} pairs, {kept.mean():.0%} kept by {gate.model_id}; "
           f"wrote {mpath} in {time.monotonic() - t0:.0f} s")
     return 0

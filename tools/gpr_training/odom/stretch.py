@@ -29,7 +29,8 @@ MIN_PAIRS = 100
 @dataclass(frozen=True)
 class SiteStretch:
     """One site's outcome: the stretch (None: too few pairs, or estimates that do not rise with the truth), the
-    variance model of the stretched estimates (None with no stretch), the pairs it was fitted on and why not."""
+    variance model of its estimates as they will be read (stretched or not; None for a site with fewer than two
+    held-out pairs), the pairs the stretch was fitted on and why there is none."""
 
     site: str
     stretch: ReadingStretch | None
@@ -44,21 +45,26 @@ def fit_site_stretches(
 ) -> list[SiteStretch]:
     """Per site of ``sites``: the stretch of held-out pairs' estimates ``est_m`` (N,) [m] (clipped at 0 first, as
     the estimator does) against their true distances ``true_m`` (N,) [m], ``site`` (N,) int the index into
-    ``sites``, ``kept`` (N,) bool the gate's decisions."""
-    est = np.maximum(np.asarray(est_m, dtype=np.float64), 0.0)
+    ``sites``, ``kept`` (N,) bool the gate's decisions. A site left unstretched gets the variance model training
+    fits (on its unclipped estimates), so that a second run, or one with fewer sites stretched, undoes the first."""
+    raw = np.asarray(est_m, dtype=np.float64)
+    est = np.maximum(raw, 0.0)
     true = np.abs(np.asarray(true_m, dtype=np.float64))
     out = []
     for s, name in enumerate(sites):
         sel = np.asarray(site) == s
         fit = sel & np.asarray(kept, dtype=bool) & (true >= min_m)
         n = int(fit.sum())
-        if n < min_pairs:
-            out.append(SiteStretch(name, None, None, n, f"{n} kept moving pairs, fewer than {min_pairs}"))
-            continue
-        try:
-            stretch = fit_reading_stretch(est[fit], true[fit])
-        except OdomInputError as exc:
-            out.append(SiteStretch(name, None, None, n, str(exc)))
-            continue
-        out.append(SiteStretch(name, stretch, fit_variance_model(stretch.apply(est[sel]), true[sel]), n))
+        stretch, reason = None, f"{n} kept moving pairs, fewer than {min_pairs}"
+        if n >= min_pairs:
+            try:
+                stretch, reason = fit_reading_stretch(est[fit], true[fit]), ""
+            except OdomInputError as exc:
+                reason = str(exc)
+        variance = None
+        if stretch is not None:
+            variance = fit_variance_model(stretch.apply(est[sel]), true[sel])
+        elif sel.sum() >= 2:
+            variance = fit_variance_model(raw[sel], true[sel])
+        out.append(SiteStretch(name, stretch, variance, n, reason))
     return out

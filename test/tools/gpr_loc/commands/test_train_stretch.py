@@ -43,8 +43,7 @@ def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_a
     stretched = read_manifest(out)
     assert stretched["weights_sha256"] == doc["weights_sha256"]
     assert set(stretched["reading_stretch"]) == {"nsh_h"} and stretched["reading_stretch_fit"]["sequences"] == 2
-    assert stretched["variance_model"]["nsh_h"] != doc["variance_model"]["nsh_h"]
-    assert stretched["variance_model"]["nsh_b"] == doc["variance_model"]["nsh_b"]
+    assert stretched["variance_model"]["gates_g"] == doc["variance_model"]["gates_g"]  # no pairs of its own here
 
     sp = load_pairs([data / names[1]])[0]  # nsh_h's pairs
     prev, curr = (sp.windows[idx[::10]].astype(np.float32) for idx in (sp.prev_idx, sp.curr_idx))
@@ -57,6 +56,14 @@ def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_a
     again = _stretch(["--odom-weights", str(out), "--data-dir", str(data), "--min-pairs", "20"])  # in place
     assert again.returncode == 0, again.stderr
     assert read_manifest(out)["reading_stretch"] == stretched["reading_stretch"]  # fitted on the network's readings
+    assert read_manifest(out)["variance_model"] == stretched["variance_model"]
+
+    undone = _stretch(["--odom-weights", str(out), "--data-dir", str(data), "--min-pairs", "100000"])
+    assert undone.returncode == 0, undone.stderr
+    back = read_manifest(out)
+    assert back["reading_stretch"] == {} and back["variance_model"]["nsh_b"] == stretched["variance_model"]["nsh_b"]
+    assert back["variance_model"]["nsh_h"] != stretched["variance_model"]["nsh_h"]  # the unstretched readings' again
+    np.testing.assert_allclose(OdomEstimator.from_file(out, site="nsh_h").estimate_batch(prev, curr)[0], plain)
 
 
 def test_weights_whose_held_out_sequences_are_missing_are_refused_naming_the_first(tmp_path):

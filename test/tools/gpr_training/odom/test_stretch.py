@@ -38,5 +38,7 @@ def test_a_site_with_too_few_kept_moving_pairs_or_a_flat_reading_is_left_as_it_i
     kept[:150] = False  # site 0: 50 kept pairs, all moving
     est = np.where(site == 0, true, 0.4 - true)  # site 1 reads lower the faster it goes
     few, flat = fit_site_stretches(est, true, site, ["gates_g", "nsh_b"], kept, min_pairs=100)
-    assert few.stretch is None and few.variance is None and "50 kept moving pairs, fewer than 100" in few.reason
+    assert few.stretch is None and "50 kept moving pairs, fewer than 100" in few.reason
     assert flat.stretch is None and "do not rise" in flat.reason
+    for r, s in ((few, 0), (flat, 1)):  # the variance model training fits, on the estimates as they are
+        assert r.variance == fit_variance_model(est[site == s], true[site == s])
