@@ -217,8 +217,8 @@ gpr_fusion:
     wheel_scale_state: false
     # prior sigma of the wheel scale s (mean 1): the spread of the wheel's scale error over runs (`gpr-loc calibrate scale-priors` measures it on the training split; see docs/DESIGN.md, section 4.7); range 1e-06..1.0; default 0.03
     wheel_scale_prior_sigma: 0.03
-    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; `gpr-loc calibrate scale-priors` measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.36 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.04
-    wheel_scale_gpr_bias_sigma: 0.04
+    # prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; `gpr-loc calibrate scale-priors` measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of the way to them (0.26 with the defaults); 0 = GPR's scale taken as exact; range 0.0..1.0; default 0.05
+    wheel_scale_gpr_bias_sigma: 0.05
     # random-walk density of the wheel scale s [1/sqrt(s)]; range 0.0..1.0; default 0.0001
     wheel_scale_random_walk: 0.0001
     # GPR windows where the wheel's mean speed is below this carry no scale information [m/s]; range 0.0..10.0; default 0.1

@@ -160,10 +160,10 @@ class FusionConfig(Config):
         lo=1e-6, hi=1.0,
     )
     wheel_scale_gpr_bias_sigma: float = param(
-        0.04, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; "
+        0.05, "prior sigma of GPR's own scale error, one for all its speeds of a run (wave speed, ground; "
         "`gpr-loc calibrate scale-priors` measures it on GPR-OdomNet's validation sequences; see docs/DESIGN.md, "
         "section 4.7): however many GPR speeds agree, s moves only prior_sigma^2 / (prior_sigma^2 + this^2) of "
-        "the way to them (0.36 with the defaults); 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
+        "the way to them (0.26 with the defaults); 0 = GPR's scale taken as exact", lo=0.0, hi=1.0,
     )
     wheel_scale_random_walk: float = param(
         1e-4, "random-walk density of the wheel scale s", unit="1/sqrt(s)", lo=0.0, hi=1.0

@@ -93,4 +93,4 @@ def test_the_shipped_priors_are_what_the_command_measures_on_the_training_split_
     got = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     d = FusionConfig()
     assert round(got["wheel_scale_prior_sigma"], 2) == d.wheel_scale_prior_sigma == 0.03
-    assert round(got["wheel_scale_gpr_bias_sigma"], 2) == d.wheel_scale_gpr_bias_sigma == 0.04
+    assert round(got["wheel_scale_gpr_bias_sigma"], 2) == d.wheel_scale_gpr_bias_sigma == 0.05
