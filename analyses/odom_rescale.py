@@ -43,10 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from gpr_odom.weights import load_weights, save_weights
-    from gpr_training.odom.config import LabelConfig, TrainConfig
-    from gpr_training.odom.dataset import load_pairs
-    from gpr_training.odom.stretch import fit_site_stretches
-    from gpr_training.odom.train import assemble, calibrate, predict
+    from gpr_training.odom.config import TrainConfig
+    from gpr_training.odom.stretch import fit_site_stretches, held_out_set
+    from gpr_training.odom.train import calibrate, predict
 
     parser = argparse.ArgumentParser(prog="python analyses/odom_rescale.py", description=__doc__.split("\n\n")[0])
     parser.add_argument("--weights", type=Path, default=None, metavar="FILE",
@@ -76,12 +75,7 @@ def main(argv: list[str] | None = None) -> int:
               f" (first {missing[0]}; `gpr-loc simulate --benchmark train`)" if names else
               "its manifest names no validation sequences"), file=sys.stderr)
         return 2
-    train_cfg = manifest.get("train_config", {})
-    pairs = load_pairs([args.data_dir / n for n in names], labels=LabelConfig(**manifest.get("label_config", {})),
-                       progress=False, workers=args.threads)
-    window, step = int(manifest["preproc_config"]["window_traces"]), int(manifest["preproc_config"]["pair_step_traces"])
-    ts = assemble(pairs, sites=model.cfg.sites, val_fraction=float(train_cfg.get("val_fraction", 0.1)),
-                  window_traces=window, pair_step_traces=step, val_sequences=names, validation_only=True)
+    ts = held_out_set(manifest, model.cfg.sites, [args.data_dir / n for n in names], workers=args.threads)
     idx = np.arange(len(ts))
     device = torch.device("cpu")
     before = predict(model, ts, idx, device=device).astype(np.float64)
@@ -132,12 +126,10 @@ def _kept(ts, saliency_dir: Path | None) -> np.ndarray:  # noqa: ANN001
     at the graph's default threshold."""
     from gpr_eval.pipeline import ModelPaths, PipelineConfig
     from gpr_saliency.inference import SaliencyGate
+    from gpr_training.odom.stretch import gate_kept
 
-    gate = SaliencyGate.from_file(ModelPaths(saliency_dir=saliency_dir).gate_path("hvs"), variant="hvs",
-                                  threshold=PipelineConfig().saliency.threshold)
-    prev = ts.windows[ts.prev_idx].astype(np.float32)
-    curr = ts.windows[ts.curr_idx].astype(np.float32)
-    return gate.decide_batch(prev, curr)[1]
+    return gate_kept(ts, SaliencyGate.from_file(ModelPaths(saliency_dir=saliency_dir).gate_path("hvs"), variant="hvs",
+                                                threshold=PipelineConfig().saliency.threshold))
 
 
 if __name__ == "__main__":

@@ -46,10 +46,8 @@ def main_stretch(args: argparse.Namespace) -> int:
     from gpr_odom.weights import git_commit, load_weights, save_weights
     from gpr_saliency.inference import SaliencyGate
     from gpr_saliency.weights import shipped_weights_path as shipped_gate_path
-    from gpr_training.odom.config import LabelConfig
-    from gpr_training.odom.dataset import load_pairs
-    from gpr_training.odom.stretch import fit_site_stretches
-    from gpr_training.odom.train import assemble, predict
+    from gpr_training.odom.stretch import fit_site_stretches, gate_kept, held_out_set
+    from gpr_training.odom.train import predict
 
     t0 = time.monotonic()
     loaded = load_weights(args.odom_weights)
@@ -64,14 +62,10 @@ def main_stretch(args: argparse.Namespace) -> int:
                           f"{args.data_dir} (first {missing[0]}); `gpr-loc simulate --benchmark train` makes them")
     gate_path = args.saliency_weights_dir / "hvs.pt" if args.saliency_weights_dir else shipped_gate_path("hvs")
     gate = SaliencyGate.from_file(gate_path, variant="hvs")
-    pairs = load_pairs([args.data_dir / n for n in names], labels=LabelConfig(**manifest.get("label_config", {})),
-                       progress=False, preproc_overrides=preproc_overrides(args.params), workers=args.threads)
-    pre = manifest["preproc_config"]
-    ts = assemble(pairs, sites=model.cfg.sites, val_fraction=float(manifest["train_config"]["val_fraction"]),
-                  window_traces=int(pre["window_traces"]), pair_step_traces=int(pre["pair_step_traces"]),
-                  val_sequences=names, validation_only=True)
+    ts = held_out_set(manifest, model.cfg.sites, [args.data_dir / n for n in names],
+                      preproc_overrides=preproc_overrides(args.params), workers=args.threads)
     est = predict(model, ts, np.arange(len(ts)), device=torch.device("cpu"))
-    kept = gate.decide_batch(ts.windows[ts.prev_idx].astype(np.float32), ts.windows[ts.curr_idx].astype(np.float32))[1]
+    kept = gate_kept(ts, gate)
     results = fit_site_stretches(est, ts.target_m, ts.site, model.cfg.sites, kept, min_pairs=args.min_pairs)
 
     stretches, variance = {}, dict(manifest["variance_model"])

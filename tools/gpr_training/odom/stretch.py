@@ -13,12 +13,16 @@ model is then fitted to the stretched estimates of all its held-out pairs, as tr
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from gpr_odom.errors import OdomInputError
 from gpr_odom.velocity import ReadingStretch, VarianceModel, fit_reading_stretch, fit_variance_model
+from gpr_training.odom.train import TrainingSet
 
 MOVING_M = 0.05
 """The stretch is fitted on pairs whose true distance is at least this [m] (the reading diagnostics' moving)."""
@@ -68,3 +72,27 @@ def fit_site_stretches(
             variance = fit_variance_model(raw[sel], true[sel])
         out.append(SiteStretch(name, stretch, variance, n, reason))
     return out
+
+
+def held_out_set(
+    manifest: dict[str, Any], sites: Sequence[str], folders: Sequence[Path], *,
+    preproc_overrides: dict | None = None, workers: int = 1,
+) -> TrainingSet:
+    """The labelled pairs of the weights' held-out training sequences ``folders`` (their manifest's
+    ``data.validation_sequences``, found by the caller), cut and labelled as the manifest says they were in
+    training: a validation-only `TrainingSet` over the model's ``sites``."""
+    from gpr_training.odom.config import LabelConfig
+    from gpr_training.odom.dataset import load_pairs
+    from gpr_training.odom.train import assemble
+
+    pairs = load_pairs(list(folders), labels=LabelConfig(**manifest.get("label_config", {})), progress=False,
+                       preproc_overrides=preproc_overrides, workers=workers)
+    pre = manifest["preproc_config"]
+    return assemble(pairs, sites=sites, val_fraction=float(manifest.get("train_config", {}).get("val_fraction", 0.1)),
+                    window_traces=int(pre["window_traces"]), pair_step_traces=int(pre["pair_step_traces"]),
+                    val_sequences=[f.name for f in folders], validation_only=True)
+
+
+def gate_kept(ts: TrainingSet, gate) -> np.ndarray:  # noqa: ANN001 (a gpr_saliency.inference.SaliencyGate)
+    """(len(ts),) bool: the pairs of ``ts`` that ``gate`` keeps."""
+    return gate.decide_batch(ts.windows[ts.prev_idx].astype(np.float32), ts.windows[ts.curr_idx].astype(np.float32))[1]
