@@ -55,7 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "stretch",
         help="GPR-OdomNet's reading stretch: each site's estimates to slope 1 on the pairs the HVS gate keeps",
         description=(
-            "After `gpr-loc train saliency`: on GPR-OdomNet's held-out training sequences, fit each site's "
+            "After `gpr-loc train saliency`: on GPR-OdomNet's held-out training sequences (and any "
+            "--extra-sequences, subsurfaces it never trained on), fit each site's "
             "slope of estimate on truth over the moving pairs the HVS gate keeps, and write the stretch that "
             "undoes it (about those pairs' mean estimate, so the site's scale stays) and the variance model of "
             "the stretched estimates into the weights' manifest (the weights are unchanged)."

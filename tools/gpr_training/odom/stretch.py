@@ -8,7 +8,8 @@ errors, each site's estimates are stretched back to slope 1 (`gpr_odom.velocity.
 is the least-squares one of estimate on truth over the moving pairs the gate keeps of the held-out training
 sequences (the manifest's ``data.validation_sequences``, whole sequences the network never saw), the pivot
 their mean estimate, so the site's scale, set on all those pairs in training, is kept. The site's variance
-model is then fitted to the stretched estimates of all its held-out pairs, as training fits it.
+model is then fitted to the stretched estimates of all its held-out pairs, as training fits it. How well a
+site's slope is known is the spread between subsurfaces: `slope_interval` bootstraps it over the sequences.
 """
 
 from __future__ import annotations
@@ -28,29 +29,35 @@ MOVING_M = 0.05
 """The stretch is fitted on pairs whose true distance is at least this [m] (the reading diagnostics' moving)."""
 MIN_PAIRS = 100
 """A site with fewer gate-kept moving pairs than this keeps its estimates as they are."""
+BOOTSTRAP_DRAWS = 2000
+"""Resamples of a site's sequences behind `slope_interval`."""
 
 
 @dataclass(frozen=True)
 class SiteStretch:
     """One site's outcome: the stretch (None: too few pairs, or estimates that do not rise with the truth), the
     variance model of its estimates as they will be read (stretched or not; None for a site with fewer than two
-    held-out pairs), the pairs the stretch was fitted on and why there is none."""
+    held-out pairs), the pairs the stretch was fitted on and why there is none; with the pairs' sequences given,
+    how many sequences they come from and the 90 % bootstrap interval of the slope over them."""
 
     site: str
     stretch: ReadingStretch | None
     variance: VarianceModel | None
     n_fit: int
     reason: str = ""
+    n_sequences: int = 0
+    slope_interval: tuple[float, float] | None = None
 
 
 def fit_site_stretches(
     est_m: np.ndarray, true_m: np.ndarray, site: np.ndarray, sites: tuple[str, ...] | list[str], kept: np.ndarray,
-    *, min_m: float = MOVING_M, min_pairs: int = MIN_PAIRS,
+    *, min_m: float = MOVING_M, min_pairs: int = MIN_PAIRS, sequence: np.ndarray | None = None,
 ) -> list[SiteStretch]:
     """Per site of ``sites``: the stretch of held-out pairs' estimates ``est_m`` (N,) [m] (clipped at 0 first, as
     the estimator does) against their true distances ``true_m`` (N,) [m], ``site`` (N,) int the index into
-    ``sites``, ``kept`` (N,) bool the gate's decisions. A site left unstretched gets the variance model training
-    fits (on its unclipped estimates), so that a second run, or one with fewer sites stretched, undoes the first."""
+    ``sites``, ``kept`` (N,) bool the gate's decisions; ``sequence`` (N,) int, each pair's sequence, adds the
+    slope's `slope_interval`. A site left unstretched gets the variance model training fits (on its unclipped
+    estimates), so that a second run, or one with fewer sites stretched, undoes the first."""
     raw = np.asarray(est_m, dtype=np.float64)
     est = np.maximum(raw, 0.0)
     true = np.abs(np.asarray(true_m, dtype=np.float64))
@@ -70,8 +77,33 @@ def fit_site_stretches(
             variance = fit_variance_model(stretch.apply(est[sel]), true[sel])
         elif sel.sum() >= 2:
             variance = fit_variance_model(raw[sel], true[sel])
-        out.append(SiteStretch(name, stretch, variance, n, reason))
+        n_seq, interval = 0, None
+        if stretch is not None and sequence is not None:
+            seq = np.asarray(sequence)[fit]
+            n_seq, interval = np.unique(seq).size, slope_interval(est[fit], true[fit], seq)
+        out.append(SiteStretch(name, stretch, variance, n, reason, n_seq, interval))
     return out
+
+
+def slope_interval(
+    est_m: np.ndarray, true_m: np.ndarray, sequence: np.ndarray, *, level: float = 0.9,
+    draws: int = BOOTSTRAP_DRAWS, seed: int = 0,
+) -> tuple[float, float]:
+    """The ``level`` interval of the least-squares slope of ``est_m`` (N,) on ``true_m`` (N,) when the
+    sequences ``sequence`` (N,) are drawn again with replacement (a pair's error belongs to its subsurface, so
+    the sequences, not the pairs, are the independent draws). Resamples whose truth does not vary are left out."""
+    _, inv = np.unique(np.asarray(sequence), return_inverse=True)
+    e, t = np.asarray(est_m, dtype=np.float64), np.asarray(true_m, dtype=np.float64)
+    t = t - t.mean()  # the slope does not change; the sums below lose less precision
+    sums = np.stack([np.bincount(inv, weights=w) for w in (np.ones_like(e), e, t, e * t, t * t)])  # (5, S)
+    n_seq = sums.shape[1]
+    counts = np.random.default_rng(seed).multinomial(n_seq, np.full(n_seq, 1.0 / n_seq), size=draws)  # (draws, S)
+    n, se, st, set_, stt = (counts @ sums.T).T  # each (draws,): the sums over the drawn sequences
+    var = stt - st * st / n
+    ok = var > 1e-12 * np.maximum(stt, 1e-30)
+    slopes = (set_[ok] - se[ok] * st[ok] / n[ok]) / var[ok]
+    lo, hi = np.quantile(slopes, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
 
 
 def held_out_set(

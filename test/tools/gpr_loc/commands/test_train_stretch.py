@@ -38,11 +38,12 @@ def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_a
     out = tmp_path / "s" / "odomnet.pt"
     run = _stretch(["--odom-weights", str(weights), "--data-dir", str(data), "--min-pairs", "20", "--out", str(out)])
     assert run.returncode == 0, run.stderr
-    assert "nsh_h    slope" in run.stdout and "2 held-out training sequences" in run.stdout
+    assert "nsh_h    slope" in run.stdout and "2 held-out training sequences and 0 more" in run.stdout
     assert "nsh_b    not stretched:" in run.stdout  # the gate keeps few of its pairs in 30 s
     stretched = read_manifest(out)
     assert stretched["weights_sha256"] == doc["weights_sha256"]
     assert set(stretched["reading_stretch"]) == {"nsh_h"} and stretched["reading_stretch_fit"]["sequences"] == 2
+    assert stretched["reading_stretch_fit"]["held_out_sequences"] == 2
     assert stretched["variance_model"]["gates_g"] == doc["variance_model"]["gates_g"]  # no pairs of its own here
 
     sp = load_pairs([data / names[1]])[0]  # nsh_h's pairs
@@ -58,6 +59,23 @@ def test_the_stretch_is_written_beside_unchanged_weights_read_by_the_estimator_a
     assert read_manifest(out)["reading_stretch"] == stretched["reading_stretch"]  # fitted on the network's readings
     assert read_manifest(out)["variance_model"] == stretched["variance_model"]
 
+    # Each site is fitted on its own pairs: nsh_h's sequence alone, given as an extra sequence instead of the
+    # held-out ones, gives its stretch again; a held-out sequence named again as an extra one counts once.
+    alone = tmp_path / "alone" / "odomnet.pt"
+    run = _stretch(["--odom-weights", str(out), "--no-held-out", "--extra-sequences", str(data / names[1]),
+                    "--min-pairs", "20", "--out", str(alone)])
+    assert run.returncode == 0, run.stderr
+    assert "0 held-out training sequences and 1 more" in run.stdout
+    fit = read_manifest(alone)
+    assert fit["reading_stretch"] == stretched["reading_stretch"]
+    assert fit["variance_model"]["nsh_h"] == stretched["variance_model"]["nsh_h"]
+    assert fit["reading_stretch_fit"]["extra_sequences"] == [names[1]]
+    twice = _stretch(["--odom-weights", str(out), "--data-dir", str(data), "--extra-sequences", str(data),
+                      "--min-pairs", "20", "--out", str(alone)])
+    assert twice.returncode == 0, twice.stderr
+    assert "2 held-out training sequences and 0 more" in twice.stdout
+    assert read_manifest(alone)["variance_model"] == stretched["variance_model"]
+
     undone = _stretch(["--odom-weights", str(out), "--data-dir", str(data), "--min-pairs", "100000"])
     assert undone.returncode == 0, undone.stderr
     back = read_manifest(out)
@@ -70,3 +88,15 @@ def test_weights_whose_held_out_sequences_are_missing_are_refused_naming_the_fir
     run = _stretch(["--data-dir", str(tmp_path)])
     assert run.returncode != 0 and "Traceback" not in run.stderr
     assert "held-out training sequences are not in" in run.stderr and "gpr-loc simulate --benchmark train" in run.stderr
+
+
+def test_extra_sequences_the_network_trained_on_are_refused_and_so_is_fitting_on_nothing(tmp_path):
+    trained = read_manifest(shipped_weights_path())["data"]["sequences"][0]
+    (tmp_path / trained).mkdir()
+    run = _stretch(["--no-held-out", "--extra-sequences", str(tmp_path), "--out", str(tmp_path / "w.pt")])
+    assert run.returncode != 0 and "Traceback" not in run.stderr
+    assert trained in run.stderr and "trained on this sequence" in run.stderr
+    assert not (tmp_path / "w.json").exists()
+
+    run = _stretch(["--no-held-out", "--out", str(tmp_path / "w.pt")])
+    assert run.returncode != 0 and "Traceback" not in run.stderr and "name --extra-sequences" in run.stderr

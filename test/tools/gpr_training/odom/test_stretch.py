@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gpr_odom.velocity import fit_variance_model
-from gpr_training.odom.stretch import fit_site_stretches
+from gpr_training.odom.stretch import fit_site_stretches, slope_interval
 
 
 def test_each_site_is_stretched_to_slope_one_on_its_kept_moving_pairs_and_its_variance_refitted():
@@ -42,3 +42,30 @@ def test_a_site_with_too_few_kept_moving_pairs_or_a_flat_reading_is_left_as_it_i
     assert flat.stretch is None and "do not rise" in flat.reason
     for r, s in ((few, 0), (flat, 1)):  # the variance model training fits, on the estimates as they are
         assert r.variance == fit_variance_model(est[site == s], true[site == s])
+
+
+def _sequences_with_slopes(slopes, rng, pairs=200):
+    """Pairs of one sequence per slope: truth uniform 5-45 cm, read about 25 cm with that slope, 1 cm noise."""
+    true = rng.uniform(0.05, 0.45, (len(slopes), pairs))
+    est = 0.25 + np.asarray(slopes)[:, None] * (true - 0.25) + rng.normal(0.0, 0.01, true.shape)
+    return est.ravel(), true.ravel(), np.repeat(np.arange(len(slopes)), pairs)
+
+
+def test_the_slope_interval_is_the_spread_between_sequences_not_between_pairs():
+    rng = np.random.default_rng(0)
+    alike = _sequences_with_slopes([0.85] * 30, rng)
+    lo, hi = slope_interval(*alike)
+    assert lo < 0.85 < hi and hi - lo < 0.01  # 6000 pairs of one slope: known to a few thousandths
+
+    slopes = 0.85 + 0.05 * rng.standard_normal(30)
+    est, true, seq = _sequences_with_slopes(slopes, rng)
+    lo, hi = slope_interval(est, true, seq)
+    se = slopes.std(ddof=1) / np.sqrt(slopes.size)  # the slope of the pooled pairs is about the sequences' mean
+    assert lo < slopes.mean() < hi and 2 * 1.645 * se * 0.7 < hi - lo < 2 * 1.645 * se * 1.3
+    assert slope_interval(est, true, seq) == (lo, hi)  # seeded
+
+    site = np.zeros(seq.size, dtype=int)
+    (r,) = fit_site_stretches(est, true, site, ["nsh_h"], np.ones(seq.size, bool), sequence=seq)
+    assert r.n_sequences == 30 and r.slope_interval == (lo, hi)
+    (r,) = fit_site_stretches(est, true, site, ["nsh_h"], np.ones(seq.size, bool))
+    assert r.n_sequences == 0 and r.slope_interval is None
