@@ -8,8 +8,10 @@ errors, each site's estimates are stretched back to slope 1 (`gpr_odom.velocity.
 is the least-squares one of estimate on truth over the moving pairs the gate keeps of the held-out training
 sequences (the manifest's ``data.validation_sequences``, whole sequences the network never saw), the pivot
 their mean estimate, so the site's scale, set on all those pairs in training, is kept. The site's variance
-model is then fitted to the stretched estimates of all its held-out pairs, as training fits it. How well a
-site's slope is known is the spread between subsurfaces: `slope_interval` bootstraps it over the sequences.
+model is then fitted to the stretched estimates of all its held-out pairs, as training fits it. More labelled
+sequences the network never trained on may join the held-out ones (`gpr-loc train stretch --extra-sequences`).
+How well a site's slope is known is the spread between subsurfaces: `slope_interval` bootstraps it over the
+sequences.
 """
 
 from __future__ import annotations
@@ -110,9 +112,9 @@ def held_out_set(
     manifest: dict[str, Any], sites: Sequence[str], folders: Sequence[Path], *,
     preproc_overrides: dict | None = None, workers: int = 1,
 ) -> TrainingSet:
-    """The labelled pairs of the weights' held-out training sequences ``folders`` (their manifest's
-    ``data.validation_sequences``, found by the caller), cut and labelled as the manifest says they were in
-    training: a validation-only `TrainingSet` over the model's ``sites``."""
+    """The labelled pairs of sequences the weights never trained on, ``folders`` (their manifest's
+    ``data.validation_sequences``, found by the caller, and any more), cut and labelled as the manifest says the
+    held-out ones were in training: a validation-only `TrainingSet` over the model's ``sites``."""
     from gpr_training.odom.config import LabelConfig
     from gpr_training.odom.dataset import load_pairs
     from gpr_training.odom.train import assemble
