@@ -30,7 +30,10 @@
   sequence's ``wheel_scale`` (mode -> the estimator's last scale) and ``wheel_scale_true``;
 - ``odometry_bias_pct``: per site and ``overall``, mean |per-sequence scale bias| in % of
   ``gpr`` on the salient pairs, ``wheel_encoder_salient_pairs`` (the encoder over the same
-  intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair);
+  intervals), ``gpr_all_pairs`` and ``wheel_encoder`` (the encoder over every pair); and, signed,
+  ``gpr_signed``, the mean of GPR's per-sequence biases on the salient pairs, with ``gpr_signed_se`` its
+  standard error over the sequences (None for one): a site whose scale is off shows here, where the
+  mean |bias| mixes it with how much the sequences differ;
 - ``ordering``: per site and overall, whether intermittent < continuous < IMU+WE holds (each step by at
   least `ORDER_MARGIN_M`);
 - ``sweep`` (with ``gpr-loc evaluate --sweep wheel``): per wheel setting ``radius_error``, ``slips_per_min`` and
@@ -318,7 +321,7 @@ def nees_line(doc: Mapping[str, Any]) -> str:
 
 def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, float | None]]:  # noqa: ANN001
     """Mean |per-sequence scale bias| [%] per site and overall: GPR and the wheel encoder, each on the salient
-    pairs and on all pairs."""
+    pairs and on all pairs; and GPR's signed mean bias on the salient pairs with its standard error."""
     from gpr_training.odom.metrics import displacement_metrics
 
     if not results:
@@ -333,8 +336,18 @@ def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dic
         def pct(est: np.ndarray, mask: np.ndarray) -> float | None:
             return _num(100.0 * displacement_metrics(est, d["true"], d["sequence"], mask=mask).mean_abs_bias, 4)
 
+        gpr_salient = have_gpr and salient is not None
+        signed, signed_se = (None, None)
+        if gpr_salient:
+            per_seq = 100.0 * np.array(list(displacement_metrics(
+                d["est"], d["true"], d["sequence"], mask=sel & salient).bias_by_sequence.values()))
+            if per_seq.size:
+                signed = _num(per_seq.mean(), 4)
+                signed_se = _num(per_seq.std(ddof=1) / np.sqrt(per_seq.size), 4) if per_seq.size > 1 else None
         out[group] = {
-            "gpr": pct(d["est"], sel & salient) if have_gpr and salient is not None else None,
+            "gpr": pct(d["est"], sel & salient) if gpr_salient else None,
+            "gpr_signed": signed,
+            "gpr_signed_se": signed_se,
             "wheel_encoder_salient_pairs": pct(d["wheel"], sel & salient) if salient is not None else None,
             "gpr_all_pairs": pct(d["est"], sel) if have_gpr else None,
             "wheel_encoder": pct(d["wheel"], sel),

@@ -13,6 +13,7 @@ from gpr_eval.pairs import PairTable
 from gpr_eval.report import (
     PAPER_TABLE_TWO,
     above_imu_we_line,
+    bias_table,
     build_results,
     difference_sentence,
     gain_captured,
@@ -111,7 +112,8 @@ def test_results_hold_the_keys_the_issue_lists(doc: dict):
         assert all({"rmse_cm", "kept_fraction"} <= set(cell) for cell in row.values())
         assert row["odomnet"]["kept_fraction"] == 1.0 and 0.0 < row["hvs"]["kept_fraction"] < 1.0
     for row in doc["odometry_bias_pct"].values():
-        assert set(row) == {"gpr", "wheel_encoder_salient_pairs", "gpr_all_pairs", "wheel_encoder"}
+        assert set(row) == {"gpr", "gpr_signed", "gpr_signed_se", "wheel_encoder_salient_pairs", "gpr_all_pairs",
+                            "wheel_encoder"}
         assert row["wheel_encoder"] >= 0.0
     # one sequence: the weighted ATE is its ATE
     assert doc["weighted_ate_m"]["overall"]["imu_we"] == seq["ate_m"]["imu_we"]
@@ -132,13 +134,14 @@ def test_the_bias_table_compares_gpr_and_the_encoder_on_the_same_salient_pairs(d
     p = evaluated.pairs
     kept = p.valid & p.salient["hvs"]
 
-    def bias_pct(est: np.ndarray) -> float:  # one sequence: |sum of est along the true direction / sum |true| - 1|
+    def bias_pct(est: np.ndarray) -> float:  # one sequence: sum of est along the true direction / sum |true| - 1
         true = p.true_m[kept]
-        return 100 * abs((np.sign(true) * est[kept]).sum() / np.abs(true).sum() - 1)
+        return 100 * ((np.sign(true) * est[kept]).sum() / np.abs(true).sum() - 1)
 
     row = doc["odometry_bias_pct"]["overall"]
-    assert row["gpr"] == pytest.approx(bias_pct(p.signed_m), abs=1e-3)
-    assert row["wheel_encoder_salient_pairs"] == pytest.approx(bias_pct(p.wheel_m), abs=1e-3)
+    assert row["gpr"] == pytest.approx(abs(bias_pct(p.signed_m)), abs=1e-3)
+    assert row["gpr_signed"] == pytest.approx(bias_pct(p.signed_m), abs=1e-3) and row["gpr_signed_se"] is None
+    assert row["wheel_encoder_salient_pairs"] == pytest.approx(abs(bias_pct(p.wheel_m)), abs=1e-3)
     assert row["wheel_encoder_salient_pairs"] != row["wheel_encoder"]
 
 
@@ -279,3 +282,16 @@ def test_the_reader_summary_line_gives_a_reader_ten_per_cent_long_its_rmse_slope
     rms_all, rms_kept = 10 * np.sqrt(np.mean(true**2)), 10 * np.sqrt(np.mean(true[kept] ** 2))  # cm: 10 % of it
     assert lines[1] == (f"  overall  all {rms_all:6.2f}  HVS-gated {rms_kept:5.2f}  slope 1.100  "
                         f"scale bias {10.0:5.2f} ({0.0:.2f})")
+
+
+def test_the_signed_scale_bias_is_the_mean_of_the_sequences_biases_with_its_standard_error():
+    true = np.linspace(0.1, 0.3, 40)
+    kept = np.arange(40) % 2 == 0
+    factors = [1.04, 0.98, 1.03]  # the sequences read 4 % long, 2 % short, 3 % long on the kept pairs
+    results = [_reading(f"s{k}", true, f * true, kept) for k, f in enumerate(factors)]
+    row = bias_table(results)["nsh_h"]
+    biases = 100 * (np.array(factors) - 1)
+    assert row["gpr_signed"] == pytest.approx(biases.mean(), abs=1e-3)  # +1.67 %, where the mean |bias| is 3 %
+    assert row["gpr"] == pytest.approx(np.abs(biases).mean(), abs=1e-3)
+    assert row["gpr_signed_se"] == pytest.approx(biases.std(ddof=1) / np.sqrt(3), abs=1e-3)
+    assert bias_table(results[:1])["nsh_h"]["gpr_signed_se"] is None
