@@ -336,18 +336,13 @@ def bias_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dic
         def pct(est: np.ndarray, mask: np.ndarray) -> float | None:
             return _num(100.0 * displacement_metrics(est, d["true"], d["sequence"], mask=mask).mean_abs_bias, 4)
 
-        gpr_salient = have_gpr and salient is not None
-        signed, signed_se = (None, None)
-        if gpr_salient:
-            per_seq = 100.0 * np.array(list(displacement_metrics(
-                d["est"], d["true"], d["sequence"], mask=sel & salient).bias_by_sequence.values()))
-            if per_seq.size:
-                signed = _num(per_seq.mean(), 4)
-                signed_se = _num(per_seq.std(ddof=1) / np.sqrt(per_seq.size), 4) if per_seq.size > 1 else None
+        gpr = (displacement_metrics(d["est"], d["true"], d["sequence"], mask=sel & salient)
+               if have_gpr and salient is not None else None)
+        per_seq = 100.0 * np.array(list(gpr.bias_by_sequence.values())) if gpr is not None else np.zeros(0)
         out[group] = {
-            "gpr": pct(d["est"], sel & salient) if gpr_salient else None,
-            "gpr_signed": signed,
-            "gpr_signed_se": signed_se,
+            "gpr": _num(100.0 * gpr.mean_abs_bias, 4) if gpr is not None else None,
+            "gpr_signed": _num(per_seq.mean(), 4) if per_seq.size else None,
+            "gpr_signed_se": _num(per_seq.std(ddof=1) / np.sqrt(per_seq.size), 4) if per_seq.size > 1 else None,
             "wheel_encoder_salient_pairs": pct(d["wheel"], sel & salient) if salient is not None else None,
             "gpr_all_pairs": pct(d["est"], sel) if have_gpr else None,
             "wheel_encoder": pct(d["wheel"], sel),
