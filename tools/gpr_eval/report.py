@@ -228,12 +228,10 @@ STANDING_M = 0.01
 def reading_slope(est_m: np.ndarray, true_m: np.ndarray) -> float | None:
     """Least-squares slope of |estimate| on |truth| (with an intercept): 1 when a reader follows every change
     of speed, 0 when it reads a constant (its prior) whatever the speed."""
-    e, t = np.abs(np.asarray(est_m, dtype=np.float64)), np.abs(np.asarray(true_m, dtype=np.float64))
-    if t.size < 2:
-        return None
-    tc = t - t.mean()
-    den = float(np.sum(tc * tc))
-    return _num(float(np.sum((e - e.mean()) * tc)) / den, 4) if den > 0 else None
+    from gpr_odom.velocity import least_squares_slope
+
+    t = np.abs(np.asarray(true_m, dtype=np.float64))
+    return _num(least_squares_slope(np.abs(np.asarray(est_m, dtype=np.float64)), t), 4) if t.size >= 2 else None
 
 
 def reading_table(results: Sequence, *, gate_variant: str = "hvs") -> dict[str, dict[str, dict[str, Any]]]:  # noqa: ANN001

@@ -91,18 +91,26 @@ class ReadingStretch:
         return cls(float(values[0]), float(values[1]))
 
 
+def least_squares_slope(est_m: np.ndarray, true_m: np.ndarray) -> float:
+    """The least-squares slope (with an intercept) of estimates (N,) on their true values (N,); NaN when the
+    truth does not vary."""
+    est, true = np.asarray(est_m, dtype=np.float64), np.asarray(true_m, dtype=np.float64)
+    tc = true - true.mean() if true.size else true
+    den = float(np.sum(tc * tc))
+    return float(np.sum((est - est.mean()) * tc)) / den if den > 0 else float("nan")
+
+
 def fit_reading_stretch(pred_m: np.ndarray, true_m: np.ndarray) -> ReadingStretch:
     """`ReadingStretch` from held-out moving pairs, predicted (N,) and true (N,) unsigned distances [m]: the
-    least-squares slope of prediction on truth (with an intercept), about the mean prediction (so the pairs'
+    least-squares slope of prediction on truth (`least_squares_slope`), about the mean prediction (so the pairs'
     summed estimate, and with it the site's scale, is kept)."""
     pred = np.asarray(pred_m, dtype=np.float64)
     true = np.asarray(true_m, dtype=np.float64)
-    tc = true - true.mean() if true.size else true
-    if pred.shape != true.shape or pred.ndim != 1 or pred.size < 2 or not np.any(tc):
+    if pred.shape != true.shape or pred.ndim != 1 or pred.size < 2 or not np.any(true != true[0]):
         raise OdomInputError(
             f"fit_reading_stretch: need two equal 1-D arrays of >= 2 with varying truth, got {pred.shape} {true.shape}"
         )
-    slope = float(np.sum((pred - pred.mean()) * tc) / np.sum(tc * tc))
+    slope = least_squares_slope(pred, true)
     if not slope > 0:
         raise OdomInputError(f"fit_reading_stretch: the estimates do not rise with the truth (slope {slope:.3g})")
     return ReadingStretch(slope, float(pred.mean()))
